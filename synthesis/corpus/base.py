@@ -1,0 +1,45 @@
+"""The corpus contract shared by the IEMOCAP reader and the synthetic generator.
+
+Both sources use the IEMOCAP release layout on disk, so one reader loads either.
+"""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+MOCAP_FPS = 120
+
+# Marker order of IEMOCAP's MOCAP_* files: 53 face markers, then the two head markers.
+FACE_MARKERS = (
+    [f"CH{i}" for i in range(1, 4)]
+    + [f"FH{i}" for i in range(1, 4)]
+    + [f"LC{i}" for i in range(1, 9)]
+    + [f"RC{i}" for i in range(1, 9)]
+    + ["LLID", "RLID", "MH", "MNOSE", "LNSTRL", "TNOSE", "RNSTRL"]
+    + [f"LBM{i}" for i in range(4)]
+    + [f"RBM{i}" for i in range(4)]
+    + [f"LBRO{i}" for i in range(1, 5)]
+    + [f"RBRO{i}" for i in range(1, 5)]
+    + [f"Mou{i}" for i in range(1, 9)]
+)
+HEAD_MARKERS = ["LHD", "RHD"]
+MARKERS = FACE_MARKERS + HEAD_MARKERS
+assert len(MARKERS) == 55
+
+EMOTION_CODES = ("neu", "hap", "ang", "sad", "fru", "exc", "sur", "fea", "dis", "oth", "xxx")
+
+
+@dataclass(frozen=True)
+class Utterance:
+    """One speaking turn. ``has_motion`` is true when the speaker wore the markers."""
+
+    id: str
+    speaker: str          # e.g. "Ses01F": session 1, female actor
+    gender: str           # "F" or "M"
+    session: int
+    dialog: str           # e.g. "Ses01F_impro01"
+    emotion: str          # one of EMOTION_CODES
+    wav_path: Path
+    transcript: str = ""
+    start: float = 0.0    # seconds within the dialog
+    end: float = 0.0
+    has_motion: bool = True
+    vad: tuple = field(default=(), compare=False)

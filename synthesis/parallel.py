@@ -1,0 +1,51 @@
+"""One executor for long work: a spawn-based process pool, or a Dask cluster when an address is given.
+
+Dask's ``Client`` is a ``concurrent.futures`` executor, so callers use one code path for both.
+Spawn, not fork: each process may own one EGL renderer, and forked GL contexts are invalid.
+"""
+import contextlib
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+from tqdm.auto import tqdm
+
+
+@contextlib.contextmanager
+def executor(jobs=1, dask=None):
+    """Yield an executor with ``submit``. ``dask`` is a scheduler address such as ``tcp://host:8786``."""
+    if dask:
+        from distributed import Client
+
+        client = Client(dask)
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield pool
+
+
+def run_tasks(fn, tasks, jobs=1, dask=None, desc=None, inline=None):
+    """Apply ``fn(*args)`` to each tuple in ``tasks``; return results in task order.
+
+    With ``jobs == 1`` and no Dask address the work runs in this process (``inline`` forces
+    either way), which keeps tracebacks simple and avoids spawn start-up for small jobs.
+    """
+    tasks = list(tasks)
+    if inline is None:
+        inline = jobs <= 1 and not dask
+    results = [None] * len(tasks)
+    bar = tqdm(total=len(tasks), desc=desc, disable=desc is None)
+    if inline:
+        for i, args in enumerate(tasks):
+            results[i] = fn(*args)
+            bar.update()
+    else:
+        with executor(jobs, dask) as pool:
+            futures = {pool.submit(fn, *args): i for i, args in enumerate(tasks)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                bar.update()
+    bar.close()
+    return results
