@@ -18,7 +18,8 @@ def executor(jobs=1, dask=None):
 
         client = Client(dask)
         try:
-            yield client
+            # The ClientExecutor hands out concurrent.futures futures, so as_completed works on both paths.
+            yield client.get_executor(pure=False)
         finally:
             client.close()
         return
