@@ -27,8 +27,11 @@ def executor(jobs=1, dask=None):
         yield pool
 
 
-def run_tasks(fn, tasks, jobs=1, dask=None, desc=None, inline=None):
+def run_tasks(fn, tasks, jobs=1, dask=None, desc=None, inline=None, on_result=None):
     """Apply ``fn(*args)`` to each tuple in ``tasks``; return results in task order.
+
+    ``on_result(index, result)``, when given, runs in this process as each task finishes, so a
+    caller can record finished work before the whole batch is done (and keep it if interrupted).
 
     With ``jobs == 1`` and no Dask address the work runs in this process (``inline`` forces
     either way), which keeps tracebacks simple and avoids spawn start-up for small jobs.
@@ -41,12 +44,17 @@ def run_tasks(fn, tasks, jobs=1, dask=None, desc=None, inline=None):
     if inline:
         for i, args in enumerate(tasks):
             results[i] = fn(*args)
+            if on_result is not None:
+                on_result(i, results[i])
             bar.update()
     else:
         with executor(jobs, dask) as pool:
             futures = {pool.submit(fn, *args): i for i, args in enumerate(tasks)}
             for fut in as_completed(futures):
-                results[futures[fut]] = fut.result()
+                i = futures[fut]
+                results[i] = fut.result()
+                if on_result is not None:
+                    on_result(i, results[i])
                 bar.update()
     bar.close()
     return results
