@@ -1,5 +1,9 @@
 """The registered stimulus set. Raters only ever see ``Stimulus.id``, an opaque random token."""
-from django.db import models
+import logging
+
+from django.db import IntegrityError, models, transaction
+from django.db.models import F
+from django.utils import timezone
 
 from evalsite.lib import opaque_id
 
@@ -47,6 +51,8 @@ class Stimulus(models.Model):
     checksum = models.CharField(max_length=64)
     file_name = models.CharField(max_length=64)
     created = models.DateTimeField(auto_now_add=True)
+    # When the current file was written; a resumed regeneration skips rows rendered after it began.
+    rendered = models.DateTimeField(null=True, blank=True)
 
     class Meta:
         constraints = [models.UniqueConstraint(fields=["stimulus_set", "key"], name="unique_stimulus_key")]
@@ -54,3 +60,52 @@ class Stimulus(models.Model):
 
     def __str__(self):
         return self.id
+
+
+logger = logging.getLogger("stimuli")
+
+
+class StimulusAlert(models.Model):
+    """A problem with a stimulus that researchers must see (e.g. its file vanished while a study runs).
+
+    One open alert per stimulus and kind; repeats raise its ``count`` instead of adding rows.
+    """
+
+    MISSING_FILE = "missing_file"
+    KINDS = [(MISSING_FILE, "Stimulus file missing")]
+
+    stimulus = models.ForeignKey(Stimulus, on_delete=models.CASCADE, related_name="alerts")
+    kind = models.CharField(max_length=32, choices=KINDS)
+    message = models.TextField()
+    count = models.PositiveIntegerField(default=1)
+    first_seen = models.DateTimeField(auto_now_add=True)
+    last_seen = models.DateTimeField(default=timezone.now)
+    resolved = models.BooleanField(default=False)
+
+    class Meta:
+        constraints = [
+            models.UniqueConstraint(
+                fields=["stimulus", "kind"], condition=models.Q(resolved=False), name="one_open_alert_per_kind"
+            )
+        ]
+        ordering = ["-last_seen"]
+
+    def __str__(self):
+        return f"{self.kind} {self.stimulus_id}"
+
+    @classmethod
+    def record(cls, stimulus, kind, message):
+        """Open an alert, or count one more occurrence of the open one; also log it as an error."""
+        logger.error("stimulus alert %s for %s: %s", kind, stimulus.pk, message)
+        for _ in range(2):  # a concurrent request may create the open alert between our two queries
+            updated = cls.objects.filter(stimulus=stimulus, kind=kind, resolved=False).update(
+                count=F("count") + 1, last_seen=timezone.now(), message=message
+            )
+            if updated:
+                return
+            try:
+                with transaction.atomic():
+                    cls.objects.create(stimulus=stimulus, kind=kind, message=message)
+                return
+            except IntegrityError:
+                continue

@@ -10,9 +10,12 @@ import numpy as np
 TEST_FRACTION = 0.25
 
 
-def speaker_rng(seed, speaker):
-    """A Generator for ``speaker`` that does not depend on the order speakers are visited in."""
-    return np.random.default_rng([int(seed), zlib.crc32(speaker.encode())])
+def speaker_rng(seed, speaker, stream=0):
+    """A Generator for ``speaker`` that does not depend on the order speakers are visited in.
+
+    ``stream`` 0 draws the split; other uses (e.g. picking stimuli from the test side) take their own.
+    """
+    return np.random.default_rng([int(seed), zlib.crc32(speaker.encode()), int(stream)])
 
 
 def train_test_split(utterances, seed, speaker, test_fraction=TEST_FRACTION):

@@ -1,0 +1,28 @@
+from django.contrib import admin
+
+from .models import Stimulus, StimulusAlert, StimulusSet
+
+
+@admin.register(StimulusSet)
+class StimulusSetAdmin(admin.ModelAdmin):
+    list_display = ("name", "design", "corpus_id", "corpus_synthetic", "seed", "created")
+    # The plan of ids lives in config; editing it by hand would orphan videos.
+    readonly_fields = ("config", "created")
+
+
+@admin.register(Stimulus)
+class StimulusAdmin(admin.ModelAdmin):
+    list_display = ("id", "stimulus_set", "speaker", "sentence", "emotion", "condition", "mismatched",
+                    "training_speaker", "duration", "rendered")
+    list_filter = ("stimulus_set", "condition", "speaker", "emotion", "mismatched")
+    search_fields = ("id", "sentence", "key")
+    # Rows describe files on disk: the build command writes them, the admin only reads.
+    readonly_fields = [f.name for f in Stimulus._meta.fields]
+
+
+@admin.register(StimulusAlert)
+class StimulusAlertAdmin(admin.ModelAdmin):
+    list_display = ("stimulus", "kind", "count", "first_seen", "last_seen", "resolved")
+    list_filter = ("kind", "resolved")
+    list_editable = ("resolved",)
+    readonly_fields = ("stimulus", "kind", "message", "count", "first_seen", "last_seen")

@@ -1,0 +1,98 @@
+"""Stimulus media by opaque id, with HTTP Range support (RFC 9110) so seeking works and Safari plays.
+
+No header names the condition or the file: no Content-Disposition, an ETag that is the video's
+own checksum, and the id the rater already has.
+"""
+import re
+
+from django.conf import settings
+from django.http import Http404, HttpResponse, StreamingHttpResponse
+from django.utils.http import http_date, parse_http_date_safe
+from django.views.decorators.http import require_http_methods
+
+from .models import Stimulus, StimulusAlert
+
+ID_RE = re.compile(r"[A-Za-z0-9_-]{1,32}")
+RANGE_RE = re.compile(r"bytes=(\d*)-(\d*)")
+CHUNK = 64 * 1024
+
+
+def media_path(stimulus):
+    return settings.STIMULI_ROOT / stimulus.file_name
+
+
+def parse_range(header, size):
+    """Return (start, stop) for a single satisfiable byte range, None to serve the whole file, or
+    "unsatisfiable". Several ranges or a malformed header are ignored (the whole file), as RFC 9110
+    allows; multipart/byteranges is not worth its complexity for video players, which ask for one.
+    """
+    match = RANGE_RE.fullmatch(header.strip())
+    if not match or match.group(1) == match.group(2) == "":
+        return None
+    first, last = match.groups()
+    if first == "":  # suffix range: the last N bytes
+        n = int(last)
+        return (max(0, size - n), size) if n > 0 and size > 0 else "unsatisfiable"
+    start = int(first)
+    stop = size if last == "" else min(int(last) + 1, size)
+    if last != "" and int(last) < start:
+        return None
+    return (start, stop) if start < size else "unsatisfiable"
+
+
+def if_range_matches(request, etag, mtime):
+    """If-Range: honour the Range only when the validator still describes this file."""
+    value = request.headers.get("If-Range")
+    if value is None:
+        return True
+    if value.startswith('"') or value.startswith("W/"):
+        return value == etag  # weak tags never match for ranges
+    since = parse_http_date_safe(value)
+    return since is not None and int(mtime) <= since
+
+
+def file_chunks(path, start, stop):
+    with open(path, "rb") as f:
+        f.seek(start)
+        remaining = stop - start
+        while remaining > 0:
+            data = f.read(min(CHUNK, remaining))
+            if not data:
+                break
+            remaining -= len(data)
+            yield data
+
+
+@require_http_methods(["GET", "HEAD"])
+def stimulus_media(request, stimulus_id):
+    if not ID_RE.fullmatch(stimulus_id):
+        raise Http404("no such stimulus")
+    stimulus = Stimulus.objects.filter(pk=stimulus_id).first()
+    if stimulus is None:
+        raise Http404("no such stimulus")
+    path = media_path(stimulus)
+    try:
+        stat = path.stat()
+    except OSError as exc:
+        StimulusAlert.record(stimulus, StimulusAlert.MISSING_FILE, f"{path}: {exc.strerror or exc}")
+        raise Http404("no such stimulus")
+    size = stat.st_size
+    etag = f'"{stimulus.checksum}"'
+    headers = {
+        "Accept-Ranges": "bytes",
+        "ETag": etag,
+        "Last-Modified": http_date(stat.st_mtime),
+        "Cache-Control": "private, max-age=86400",
+    }
+    wanted = request.headers.get("Range")
+    span = parse_range(wanted, size) if wanted and if_range_matches(request, etag, stat.st_mtime) else None
+    if span == "unsatisfiable":
+        response = HttpResponse(status=416, headers={**headers, "Content-Range": f"bytes */{size}"})
+        return response
+    start, stop = span or (0, size)
+    body = iter(()) if request.method == "HEAD" else file_chunks(path, start, stop)
+    response = StreamingHttpResponse(body, status=206 if span else 200, content_type="video/mp4", headers=headers)
+    response["Content-Length"] = str(stop - start)
+    if span:
+        response["Content-Range"] = f"bytes {start}-{stop - 1}/{size}"
+    return response
