@@ -43,3 +43,7 @@ class Utterance:
     end: float = 0.0
     has_motion: bool = True
     vad: tuple = field(default=(), compare=False)
+
+
+class CorpusFormatError(ValueError):
+    """A corpus file that does not have the expected IEMOCAP format; the message names the file and line."""
