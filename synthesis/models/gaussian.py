@@ -1,0 +1,101 @@
+"""Full-covariance Gaussian emission blocks and their sufficient statistics.
+
+A block models some columns of the stacked observation [speech | head | eyebrow] with one Gaussian per
+component; ``state_map`` says which component each hidden state uses (the identity for one chain, the head
+or eyebrow index for jDBN-1). A block's log-densities for all frames are one matrix product of the
+quadratic features phi(z) = [z, z_a z_b (a <= b)] with per-component weights, and its M step (Eqs 13-14) is
+the product of the responsibilities with the same features, so EM touches each frame through BLAS only.
+Data reaching a block is standardised (see ``DBN``), which keeps the expanded quadratic form well conditioned.
+"""
+import numpy as np
+
+LOG_2PI = np.log(2.0 * np.pi)
+
+
+def n_gaussian_parameters(dim):
+    """d means plus d(d+1)/2 covariance entries."""
+    return dim + dim * (dim + 1) // 2
+
+
+class GaussianBlock:
+    """Gaussians over ``columns`` of the observation; means (K, d), covars (K, d, d)."""
+
+    def __init__(self, name, columns, n_components, state_map=None):
+        self.name = name
+        self.columns = np.asarray(columns, dtype=np.int64)
+        self.n_components = int(n_components)
+        self.state_map = None if state_map is None else np.asarray(state_map, dtype=np.int64)
+        d = len(self.columns)
+        self.means = np.zeros((self.n_components, d))
+        self.covars = np.tile(np.eye(d), (self.n_components, 1, 1))
+        self._upper = np.triu_indices(d)
+
+    @property
+    def dim(self):
+        return len(self.columns)
+
+    @property
+    def n_parameters(self):
+        return self.n_components * n_gaussian_parameters(self.dim)
+
+    def features(self, Z):
+        """phi (N, d + d(d+1)/2) from the full standardised observation Z (N, D)."""
+        z = Z[:, self.columns]
+        a, b = self._upper
+        return np.concatenate([z, z[:, a] * z[:, b]], axis=1)
+
+    def log_density(self, phi):
+        """log N(z_t | mu_k, Sigma_k) for every frame and component, (N, K)."""
+        d = self.dim
+        chol = np.linalg.cholesky(self.covars)
+        inv_chol = np.linalg.inv(chol)
+        precision = np.einsum("kji,kjl->kil", inv_chol, inv_chol)
+        a, b = self._upper
+        quad = -0.5 * precision[:, a, b] * np.where(a == b, 1.0, 2.0)
+        lin = np.einsum("kij,kj->ki", precision, self.means)
+        log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+        const = -0.5 * (np.einsum("ki,ki->k", lin, self.means) + log_det + d * LOG_2PI)
+        weights = np.concatenate([lin, quad], axis=1)
+        return phi @ weights.T + const
+
+    def state_log_density(self, phi):
+        """(N, n_states): the block's log-density of each hidden state's component."""
+        log_dens = self.log_density(phi)
+        return log_dens if self.state_map is None else log_dens[:, self.state_map]
+
+    def component_responsibilities(self, gamma):
+        """Sum the state posteriors gamma (N, n_states) onto this block's components, (N, K)."""
+        if self.state_map is None:
+            return gamma
+        onehot = np.zeros((gamma.shape[1], self.n_components))
+        onehot[np.arange(gamma.shape[1]), self.state_map] = 1.0
+        return gamma @ onehot
+
+    def m_step(self, resp, phi, floor):
+        """Eqs 13-14 from responsibilities (N, K); ``floor`` is added to every covariance's diagonal."""
+        d = self.dim
+        totals = resp.sum(axis=0)
+        moments = resp.T @ phi
+        weight = np.maximum(totals, 1e-300)[:, None]
+        means = moments[:, :d] / weight
+        second = np.zeros((self.n_components, d, d))
+        a, b = self._upper
+        second[:, a, b] = moments[:, d:] / weight
+        second[:, b, a] = second[:, a, b]
+        covars = second - means[:, :, None] * means[:, None, :]
+        covars += floor * np.eye(d)
+        self.means, self.covars = means, covars
+
+    def marginal(self, columns):
+        """The block's Gaussians restricted to the given observation columns (marginalising the rest out)."""
+        keep = np.flatnonzero(np.isin(self.columns, columns))
+        block = GaussianBlock(self.name, self.columns[keep], self.n_components, self.state_map)
+        block.means = self.means[:, keep]
+        block.covars = self.covars[:, keep][:, :, keep]
+        return block
+
+    def sample(self, components, rng):
+        """One draw per frame from the given components (T,), (T, d)."""
+        chol = np.linalg.cholesky(self.covars)
+        noise = rng.standard_normal((len(components), self.dim))
+        return self.means[components] + np.einsum("tij,tj->ti", chol[components], noise)

@@ -1,0 +1,335 @@
+"""The shared core: a hidden-chain engine, the EM loop (Eqs 10-14) and speech-driven synthesis (Eq 15).
+
+A model is an engine (one chain here, the factorial pair in jdbn1.py) plus Gaussian emission blocks
+(gaussian.py). Observations are stacked as [speech (6) | head (3) | eyebrow (6)] = 15 columns and
+standardised with the training set's per-column mean and std before they reach the blocks; parameters are
+kept in those units and motion is mapped back on the way out, so ``synthesize`` returns original units and
+log-likelihoods are reported for the original units (the Jacobian of the standardisation is added back).
+"""
+import time
+
+import numpy as np
+
+from synthesis.streams import Streams
+
+from . import kernels
+from .kmeans import kmeans
+from .store import Stored
+
+SPEECH = np.arange(0, 6)
+HEAD = np.arange(6, 9)
+EYEBROW = np.arange(9, 15)
+N_COLUMNS = 15
+STREAM_SHAPES = (("speech", 6), ("head", 3), ("eyebrow", 6))
+INIT_SMOOTHING = 1e-3   # responsibility spread from each k-means label to every state, so no Gaussian starts empty
+
+
+def as_sequence(item, index=0):
+    """(speech (T, 6), head (T, 3), eyebrow (T, 6)) from a Streams or a tuple, checked; returns (T, 15)."""
+    if isinstance(item, Streams):
+        label, arrays = f"sequence {index} ({item.utterance_id})", (item.speech, item.head, item.eyebrow)
+    else:
+        label, arrays = f"sequence {index}", tuple(item)
+        if len(arrays) != 3:
+            raise ValueError(f"{label}: expected (speech, head, eyebrow), got {len(arrays)} arrays")
+    checked = []
+    for (field, width), array in zip(STREAM_SHAPES, arrays):
+        array = np.asarray(array, dtype=np.float64)
+        if array.ndim != 2 or array.shape[1] != width or len(array) == 0:
+            raise ValueError(f"{label}: {field} has shape {array.shape}, expected (T, {width}) with T >= 1")
+        if not np.isfinite(array).all():
+            raise ValueError(f"{label}: {field} contains NaN or infinite values")
+        checked.append(array)
+    if len({len(a) for a in checked}) != 1:
+        raise ValueError(f"{label}: speech, head and eyebrow lengths differ: {[len(a) for a in checked]}")
+    return np.concatenate(checked, axis=1)
+
+
+def stack_sequences(data):
+    """All sequences stacked, (N, 15), and their boundaries ``starts`` (L + 1,)."""
+    sequences = [as_sequence(item, i) for i, item in enumerate(data)]
+    if not sequences:
+        raise ValueError("no training sequences given")
+    starts = np.concatenate([[0], np.cumsum([len(s) for s in sequences])]).astype(np.int64)
+    return np.concatenate(sequences), starts
+
+
+def check_speech(speech):
+    speech = np.asarray(speech, dtype=np.float64)
+    if speech.ndim != 2 or speech.shape[1] != 6 or len(speech) == 0:
+        raise ValueError(f"speech has shape {speech.shape}, expected (T, 6) with T >= 1")
+    if not np.isfinite(speech).all():
+        raise ValueError("speech contains NaN or infinite values")
+    return speech
+
+
+def normalise_rows(counts):
+    """Rows of a nonnegative matrix scaled to sum to one; all-zero rows become uniform."""
+    counts = np.asarray(counts, dtype=np.float64)
+    totals = counts.sum(axis=-1, keepdims=True)
+    uniform = np.full_like(counts, 1.0 / counts.shape[-1])
+    return np.where(totals > 0, counts / np.where(totals > 0, totals, 1.0), uniform)
+
+
+def label_transitions(labels, starts, n):
+    """Smoothed initial and transition probabilities counted from a hard labelling (N,)."""
+    first = np.bincount(labels[starts[:-1]], minlength=n) + 1.0
+    inside = np.ones(len(labels), dtype=bool)
+    inside[starts[1:] - 1] = False
+    counts = np.ones((n, n))
+    np.add.at(counts, (labels[:-1][inside[:-1]], labels[1:][inside[:-1]]), 1.0)
+    return normalise_rows(first), normalise_rows(counts)
+
+
+def reestimate_transitions(xi, old):
+    """Eq 11 from summed pairwise posteriors (n, n); a state never left keeps its old row."""
+    rows = xi.sum(axis=1)
+    return np.where(rows[:, None] > 0, xi / np.where(rows > 0, rows, 1.0)[:, None], old)
+
+
+def sample_chain(startprob, transmat, T, rng):
+    states = np.empty(T, dtype=np.int64)
+    states[0] = rng.choice(len(startprob), p=startprob)
+    for t in range(1, T):
+        states[t] = rng.choice(len(startprob), p=transmat[states[t - 1]])
+    return states
+
+
+class Chain:
+    """One ergodic chain: startprob (n,), transmat (n, n) with A[i, j] = P(H_t = j | H_t-1 = i)."""
+
+    def __init__(self, n_states, cluster_columns):
+        self.n_states = int(n_states)
+        self.cluster_columns = np.asarray(cluster_columns)
+        self.startprob = np.full(self.n_states, 1.0 / self.n_states)
+        self.transmat = np.full((self.n_states, self.n_states), 1.0 / self.n_states)
+
+    @property
+    def n_parameters(self):
+        n = self.n_states
+        return (n - 1) + n * (n - 1)
+
+    def initialize(self, Z, starts, rng):
+        """k-means on the chain's columns; sets the chain from label counts and returns the labels (N,)."""
+        labels = kmeans(Z[:, self.cluster_columns], self.n_states, rng)
+        self.startprob, self.transmat = label_transitions(labels, starts, self.n_states)
+        return labels
+
+    def posteriors(self, log_obs, starts, want_stats=False):
+        """(loglik, gamma (N, n), stats) for the stacked sequences."""
+        loglik, gamma, xi, first = kernels.chain_forward_backward(
+            log_obs, starts, self.startprob, self.transmat, want_stats)
+        return loglik, gamma, (xi, first)
+
+    def filter(self, log_obs):
+        """(loglik, alpha (T, n)) for one sequence: forward filtering only."""
+        loglik, alpha, _, _ = kernels.chain_forward(log_obs, _one_sequence(log_obs), self.startprob, self.transmat)
+        return loglik, alpha
+
+    def viterbi(self, log_obs):
+        with np.errstate(divide="ignore"):
+            return kernels.chain_viterbi(log_obs, np.log(self.startprob), np.log(self.transmat))
+
+    def update(self, stats):
+        """Eqs 10-11."""
+        xi, first = stats
+        self.startprob = first / first.sum()
+        self.transmat = reestimate_transitions(xi, self.transmat)
+
+    def sample_states(self, T, rng):
+        return sample_chain(self.startprob, self.transmat, T, rng)
+
+    def arrays(self):
+        return {"startprob": self.startprob, "transmat": self.transmat}
+
+    def set_arrays(self, arrays):
+        self.startprob, self.transmat = arrays["startprob"], arrays["transmat"]
+
+
+def _one_sequence(log_obs):
+    return np.array([0, len(log_obs)], dtype=np.int64)
+
+
+class DBN(Stored):
+    """A hidden-state engine with Gaussian emission blocks, trained by EM with every stream observed.
+
+    Subclasses set ``name``, build ``engine`` and ``blocks`` and report their state counts in ``states``.
+    """
+
+    name = None
+
+    def __init__(self, engine, blocks, seed=0, n_iter=100, tol=1e-4, covariance_floor=1e-3):
+        self.engine = engine
+        self.blocks = blocks
+        self.seed = int(seed)
+        self.n_iter = int(n_iter)
+        self.tol = float(tol)
+        self.covariance_floor = float(covariance_floor)
+        self.center_ = np.zeros(N_COLUMNS)
+        self.scale_ = np.ones(N_COLUMNS)
+        self.history_ = []
+        self.converged_ = False
+        self.fit_seconds_ = 0.0
+        self.metadata = {}
+
+    # --- structure -----------------------------------------------------------------------------------
+    @property
+    def states(self):
+        raise NotImplementedError
+
+    @property
+    def options(self):
+        return {"n_iter": self.n_iter, "tol": self.tol, "covariance_floor": self.covariance_floor}
+
+    @property
+    def n_parameters(self):
+        return self.engine.n_parameters + sum(block.n_parameters for block in self.blocks)
+
+    @property
+    def motion_streams(self):
+        """Which of ("head", "eyebrow") this model generates."""
+        covered = np.concatenate([block.columns for block in self.blocks])
+        return tuple(name for name, cols in (("head", HEAD), ("eyebrow", EYEBROW)) if np.isin(cols, covered).all())
+
+    def gaussian(self, block_name):
+        """A block's (means (K, d), covars (K, d, d)) in original units."""
+        block = next(b for b in self.blocks if b.name == block_name)
+        center, scale = self.center_[block.columns], self.scale_[block.columns]
+        return center + scale * block.means, block.covars * scale[:, None] * scale[None, :]
+
+    def _log_jacobian(self, blocks, n_frames):
+        columns = np.concatenate([block.columns for block in blocks])
+        return -n_frames * np.log(self.scale_[columns]).sum()
+
+    def standardise(self, X):
+        return (X - self.center_) / self.scale_
+
+    def log_observations(self, Z, blocks=None):
+        """log O_t(state) (N, n_states) for standardised data Z (N, 15): Eq 8 with all blocks, Eq 9 with speech ones."""
+        blocks = self.blocks if blocks is None else blocks
+        return sum(block.state_log_density(block.features(Z)) for block in blocks)
+
+    # --- training ------------------------------------------------------------------------------------
+    def fit(self, data, metadata=None):
+        """EM on a list of Streams or (speech (T, 6), head (T, 3), eyebrow (T, 6)) tuples; returns self.
+
+        ``metadata`` (corpus id, speaker, split, ...) is kept and saved with the model.
+        """
+        started = time.perf_counter()
+        X, starts = stack_sequences(data)
+        self.center_ = X.mean(axis=0)
+        std = X.std(axis=0)
+        self.scale_ = np.where(std > 0, std, 1.0)
+        Z = self.standardise(X)
+        phis = [block.features(Z) for block in self.blocks]   # sufficient statistics, computed once
+        rng = np.random.default_rng(self.seed)
+        labels = self.engine.initialize(Z, starts, rng)
+        resp = np.full((len(Z), self.engine.n_states), INIT_SMOOTHING / self.engine.n_states)
+        resp[np.arange(len(Z)), labels] += 1.0 - INIT_SMOOTHING
+        self._m_step_blocks(resp, phis)
+        jacobian = self._log_jacobian(self.blocks, len(Z))
+        self.history_, self.converged_ = [], False
+        for _ in range(self.n_iter):
+            log_obs = sum(block.state_log_density(phi) for block, phi in zip(self.blocks, phis))
+            loglik, gamma, stats = self.engine.posteriors(log_obs, starts, want_stats=True)
+            self.history_.append(float(loglik + jacobian))
+            self.engine.update(stats)
+            self._m_step_blocks(gamma, phis)
+            if len(self.history_) > 1 and abs(self.history_[-1] - self.history_[-2]) <= self.tol * abs(self.history_[-2]):
+                self.converged_ = True
+                break
+        self.fit_seconds_ = time.perf_counter() - started
+        self.metadata = dict(metadata or {}, n_sequences=len(starts) - 1, n_frames=int(len(Z)))
+        return self
+
+    def _m_step_blocks(self, gamma, phis):
+        for block, phi in zip(self.blocks, phis):
+            block.m_step(block.component_responsibilities(gamma), phi, self.covariance_floor)
+
+    def score(self, data):
+        """Total log-likelihood of fully observed sequences (same input as ``fit``)."""
+        X, starts = stack_sequences(data)
+        loglik, _, _ = self.engine.posteriors(self.log_observations(self.standardise(X)), starts)
+        return float(loglik + self._log_jacobian(self.blocks, len(X)))
+
+    log_likelihood = score
+
+    # --- synthesis -----------------------------------------------------------------------------------
+    def speech_blocks(self):
+        """The blocks' marginals on the speech columns (O^P, Eq 9): head and eyebrow integrated out."""
+        return [block.marginal(SPEECH) for block in self.blocks if np.isin(block.columns, SPEECH).any()]
+
+    def speech_posteriors(self, speech, causal=False, hard=False):
+        """State posteriors (T, n_states) given speech only: smoothed gamma, filtered alpha (causal), or
+        the one-hot Viterbi path (hard; with causal, the arg max of the filtered posterior)."""
+        speech = check_speech(speech)
+        Z = np.zeros((len(speech), N_COLUMNS))
+        Z[:, SPEECH] = (speech - self.center_[SPEECH]) / self.scale_[SPEECH]
+        log_obs = self.log_observations(Z, self.speech_blocks())
+        if hard and not causal:
+            path = self.engine.viterbi(log_obs)
+        else:
+            if causal:
+                _, post = self.engine.filter(log_obs)
+            else:
+                _, post, _ = self.engine.posteriors(log_obs, _one_sequence(log_obs))
+            if not hard:
+                return post
+            path = post.argmax(axis=1)
+        post = np.zeros((len(speech), self.engine.n_states))
+        post[np.arange(len(speech)), path] = 1.0
+        return post
+
+    def expected_motion(self, gamma):
+        """Eq 15 for each generated stream: sum_i gamma_t(i) mu_i, in original units. dict name -> (T, d)."""
+        motion = {}
+        for name, cols in (("head", HEAD), ("eyebrow", EYEBROW)):
+            for block in self.blocks:
+                inside = np.isin(block.columns, cols)
+                if inside.any():
+                    z = block.component_responsibilities(gamma) @ block.means[:, inside]
+                    motion[name] = self.center_[cols] + self.scale_[cols] * z
+        return motion
+
+    def synthesize(self, speech, causal=False, hard=False):
+        """Head (T, 3) and eyebrow (T, 6) motion from speech (T, 6); a stream the model lacks is None."""
+        motion = self.expected_motion(self.speech_posteriors(speech, causal=causal, hard=hard))
+        return motion.get("head"), motion.get("eyebrow")
+
+    def sample(self, lengths, rng):
+        """Draw sequences from the model: list of (speech (T, 6), head (T, 3), eyebrow (T, 6)), original units."""
+        out = []
+        for T in lengths:
+            states = self.engine.sample_states(int(T), rng)
+            Z = np.zeros((int(T), N_COLUMNS))
+            for block in self.blocks:
+                comps = states if block.state_map is None else block.state_map[states]
+                Z[:, block.columns] = block.sample(comps, rng)
+            X = self.center_ + self.scale_ * Z
+            out.append((X[:, SPEECH], X[:, HEAD], X[:, EYEBROW]))
+        return out
+
+    # --- storage -------------------------------------------------------------------------------------
+    def arrays(self):
+        """Every fitted array, by name (for store.py)."""
+        arrays = {f"engine.{k}": v for k, v in self.engine.arrays().items()}
+        for block in self.blocks:
+            arrays[f"{block.name}.means"] = block.means
+            arrays[f"{block.name}.covars"] = block.covars
+        arrays["center"], arrays["scale"] = self.center_, self.scale_
+        arrays["history"] = np.asarray(self.history_, dtype=np.float64)
+        return arrays
+
+    def set_arrays(self, arrays):
+        self.engine.set_arrays({k[len("engine."):]: v for k, v in arrays.items() if k.startswith("engine.")})
+        for block in self.blocks:
+            block.means, block.covars = arrays[f"{block.name}.means"], arrays[f"{block.name}.covars"]
+        self.center_, self.scale_ = arrays["center"], arrays["scale"]
+        self.history_ = [float(v) for v in arrays["history"]]
+
+    def config(self):
+        return {"model": self.name, "states": self.states, "seed": self.seed, "options": self.options,
+                "converged": self.converged_, "fit_seconds": self.fit_seconds_, "metadata": self.metadata}
+
+    def set_fit_state(self, config):
+        self.converged_, self.fit_seconds_, self.metadata = config["converged"], config["fit_seconds"], config["metadata"]

@@ -1,0 +1,279 @@
+"""Compiled recursions for one ergodic chain (Eqs 3-7, 11-12) and for the factorial pair of jDBN-1.
+
+Everything works on scaled probabilities: each frame's log observation densities are shifted by their
+maximum before exponentiation and every alpha is renormalised (Eqs 4 and 6), so sequences of any length
+stay finite; the log-likelihood is the sum of the shifts and of the log normalisers.
+
+Sequences are stacked along axis 0 and delimited by ``starts`` (L + 1,), as in hmmlearn's ``lengths``.
+Factorial states are flattened as ``i * ne + j`` for head state i and eyebrow state j.
+"""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def _scaled_observations(log_obs, a, b, obs):
+    """Write exp(log_obs - rowmax) for frames a..b-1 into obs; return the sum of the row maxima."""
+    shift = 0.0
+    K = log_obs.shape[1]
+    for t in range(a, b):
+        m = log_obs[t, 0]
+        for k in range(1, K):
+            if log_obs[t, k] > m:
+                m = log_obs[t, k]
+        shift += m
+        for k in range(K):
+            obs[t, k] = np.exp(log_obs[t, k] - m)
+    return shift
+
+
+@njit(cache=True, nogil=True)
+def _normalise(row):
+    c = row.sum()
+    row /= c
+    return c
+
+
+@njit(cache=True, nogil=True)
+def chain_forward(log_obs, starts, startprob, transmat):
+    """Filtered alpha_t(i) = P(H_t = i | y_1:t) (Eqs 4, 6). Returns (loglik, alpha (N, K), obs, scale (N,))."""
+    N, K = log_obs.shape
+    obs = np.empty((N, K))
+    alpha = np.empty((N, K))
+    scale = np.empty(N)
+    loglik = 0.0
+    for s in range(len(starts) - 1):
+        a, b = starts[s], starts[s + 1]
+        loglik += _scaled_observations(log_obs, a, b, obs)
+        for k in range(K):
+            alpha[a, k] = startprob[k] * obs[a, k]
+        scale[a] = _normalise(alpha[a])
+        loglik += np.log(scale[a])
+        for t in range(a + 1, b):
+            for j in range(K):
+                acc = 0.0
+                for i in range(K):
+                    acc += alpha[t - 1, i] * transmat[i, j]
+                alpha[t, j] = acc * obs[t, j]
+            scale[t] = _normalise(alpha[t])
+            loglik += np.log(scale[t])
+    return loglik, alpha, obs, scale
+
+
+@njit(cache=True, nogil=True)
+def chain_forward_backward(log_obs, starts, startprob, transmat, want_stats):
+    """Smoothed gamma (Eq 3) and, if want_stats, the summed pairwise posteriors xi (Eq 12) and gamma_1.
+
+    Returns (loglik, gamma (N, K), xi_sum (K, K), first_sum (K,)).
+    """
+    loglik, alpha, obs, scale = chain_forward(log_obs, starts, startprob, transmat)
+    N, K = log_obs.shape
+    gamma = np.empty((N, K))   # holds beta until it is multiplied by alpha
+    xi = np.zeros((K, K))
+    first = np.zeros(K)
+    nxt = np.empty(K)
+    for s in range(len(starts) - 1):
+        a, b = starts[s], starts[s + 1]
+        gamma[b - 1, :] = 1.0
+        for t in range(b - 2, a - 1, -1):
+            for j in range(K):
+                nxt[j] = obs[t + 1, j] * gamma[t + 1, j] / scale[t + 1]
+            for i in range(K):
+                acc = 0.0
+                for j in range(K):
+                    acc += transmat[i, j] * nxt[j]
+                gamma[t, i] = acc
+            if want_stats:
+                for i in range(K):
+                    ai = alpha[t, i]
+                    for j in range(K):
+                        xi[i, j] += ai * nxt[j]
+            for j in range(K):
+                gamma[t + 1, j] *= alpha[t + 1, j]
+            _normalise(gamma[t + 1])
+        for j in range(K):
+            gamma[a, j] *= alpha[a, j]
+        _normalise(gamma[a])
+        for k in range(K):
+            first[k] += gamma[a, k]
+    for i in range(K):
+        for j in range(K):
+            xi[i, j] *= transmat[i, j]
+    return loglik, gamma, xi, first
+
+
+@njit(cache=True, nogil=True)
+def chain_viterbi(log_obs, log_startprob, log_transmat):
+    """Most likely state path of one sequence, (T,) int64."""
+    T, K = log_obs.shape
+    delta = np.empty((T, K))
+    back = np.empty((T, K), dtype=np.int64)
+    for k in range(K):
+        delta[0, k] = log_startprob[k] + log_obs[0, k]
+    for t in range(1, T):
+        for j in range(K):
+            best, arg = -np.inf, 0
+            for i in range(K):
+                v = delta[t - 1, i] + log_transmat[i, j]
+                if v > best:
+                    best, arg = v, i
+            delta[t, j] = best + log_obs[t, j]
+            back[t, j] = arg
+    path = np.empty(T, dtype=np.int64)
+    path[T - 1] = np.argmax(delta[T - 1])
+    for t in range(T - 1, 0, -1):
+        path[t - 1] = back[t, path[t]]
+    return path
+
+
+# --- jDBN-1: two chains, the joint transition is kron(A_h, A_e) but never formed --------------------
+
+
+@njit(cache=True, nogil=True)
+def _times_ae(alpha_t, ae, nh, ne, out):
+    """out[i, j'] = sum_j alpha_t[i * ne + j] * ae[j, j']."""
+    for i in range(nh):
+        for jp in range(ne):
+            acc = 0.0
+            for j in range(ne):
+                acc += alpha_t[i * ne + j] * ae[j, jp]
+            out[i, jp] = acc
+
+
+@njit(cache=True, nogil=True)
+def factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae):
+    """alpha_{t+1} = (A_h^T alpha_t A_e) .* O_{t+1}, alpha as an (nh, ne) table. Same returns as chain_forward."""
+    nh, ne = ah.shape[0], ae.shape[0]
+    N, K = log_obs.shape
+    obs = np.empty((N, K))
+    alpha = np.empty((N, K))
+    scale = np.empty(N)
+    tmp = np.empty((nh, ne))
+    loglik = 0.0
+    for s in range(len(starts) - 1):
+        a, b = starts[s], starts[s + 1]
+        loglik += _scaled_observations(log_obs, a, b, obs)
+        for i in range(nh):
+            for j in range(ne):
+                alpha[a, i * ne + j] = pi_h[i] * pi_e[j] * obs[a, i * ne + j]
+        scale[a] = _normalise(alpha[a])
+        loglik += np.log(scale[a])
+        for t in range(a + 1, b):
+            _times_ae(alpha[t - 1], ae, nh, ne, tmp)
+            for ip in range(nh):
+                for jp in range(ne):
+                    acc = 0.0
+                    for i in range(nh):
+                        acc += ah[i, ip] * tmp[i, jp]
+                    alpha[t, ip * ne + jp] = acc * obs[t, ip * ne + jp]
+            scale[t] = _normalise(alpha[t])
+            loglik += np.log(scale[t])
+    return loglik, alpha, obs, scale
+
+
+@njit(cache=True, nogil=True)
+def factorial_forward_backward(log_obs, starts, pi_h, ah, pi_e, ae, want_stats):
+    """Exact smoothing over the nh*ne joint states, plus each chain's summed pairwise posteriors.
+
+    Returns (loglik, gamma (N, nh*ne), xi_h (nh, nh), xi_e (ne, ne), first (nh*ne,)).
+    """
+    loglik, alpha, obs, scale = factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae)
+    nh, ne = ah.shape[0], ae.shape[0]
+    N, K = log_obs.shape
+    gamma = np.empty((N, K))   # holds beta until it is multiplied by alpha
+    xi_h = np.zeros((nh, nh))
+    xi_e = np.zeros((ne, ne))
+    first = np.zeros(K)
+    m = np.empty((nh, ne))
+    ah_m = np.empty((nh, ne))
+    alpha_ae = np.empty((nh, ne))
+    for s in range(len(starts) - 1):
+        a, b = starts[s], starts[s + 1]
+        gamma[b - 1, :] = 1.0
+        for t in range(b - 2, a - 1, -1):
+            for ip in range(nh):
+                for jp in range(ne):
+                    k = ip * ne + jp
+                    m[ip, jp] = obs[t + 1, k] * gamma[t + 1, k] / scale[t + 1]
+            # beta_t = A_h M A_e^T, done as (A_h M) then times A_e^T
+            for i in range(nh):
+                for jp in range(ne):
+                    acc = 0.0
+                    for ip in range(nh):
+                        acc += ah[i, ip] * m[ip, jp]
+                    ah_m[i, jp] = acc
+            for i in range(nh):
+                for j in range(ne):
+                    acc = 0.0
+                    for jp in range(ne):
+                        acc += ah_m[i, jp] * ae[j, jp]
+                    gamma[t, i * ne + j] = acc
+            if want_stats:
+                # xi_h[i, i'] / A_h[i, i'] = sum_j' (alpha_t A_e)[i, j'] M[i', j']
+                _times_ae(alpha[t], ae, nh, ne, alpha_ae)
+                for i in range(nh):
+                    for ip in range(nh):
+                        acc = 0.0
+                        for jp in range(ne):
+                            acc += alpha_ae[i, jp] * m[ip, jp]
+                        xi_h[i, ip] += acc
+                # xi_e[j, j'] / A_e[j, j'] = sum_i alpha_t[i, j] (A_h M)[i, j']
+                for j in range(ne):
+                    for jp in range(ne):
+                        acc = 0.0
+                        for i in range(nh):
+                            acc += alpha[t, i * ne + j] * ah_m[i, jp]
+                        xi_e[j, jp] += acc
+            for k in range(K):
+                gamma[t + 1, k] *= alpha[t + 1, k]
+            _normalise(gamma[t + 1])
+        for k in range(K):
+            gamma[a, k] *= alpha[a, k]
+        _normalise(gamma[a])
+        for k in range(K):
+            first[k] += gamma[a, k]
+    xi_h *= ah
+    xi_e *= ae
+    return loglik, gamma, xi_h, xi_e, first
+
+
+@njit(cache=True, nogil=True)
+def factorial_viterbi(log_obs, log_pi_h, log_ah, log_pi_e, log_ae):
+    """Most likely joint path; the max over (i, j) separates like the sum does. Returns (T,) flat states."""
+    nh, ne = log_ah.shape[0], log_ae.shape[0]
+    T, K = log_obs.shape
+    delta = np.empty(K)
+    new = np.empty(K)
+    tmp = np.empty((nh, ne))
+    back_e = np.empty((T, nh, ne), dtype=np.int64)   # best previous j for (i, j')
+    back_h = np.empty((T, nh, ne), dtype=np.int64)   # best previous i for (i', j')
+    for i in range(nh):
+        for j in range(ne):
+            delta[i * ne + j] = log_pi_h[i] + log_pi_e[j] + log_obs[0, i * ne + j]
+    for t in range(1, T):
+        for i in range(nh):
+            for jp in range(ne):
+                best, arg = -np.inf, 0
+                for j in range(ne):
+                    v = delta[i * ne + j] + log_ae[j, jp]
+                    if v > best:
+                        best, arg = v, j
+                tmp[i, jp] = best
+                back_e[t, i, jp] = arg
+        for ip in range(nh):
+            for jp in range(ne):
+                best, arg = -np.inf, 0
+                for i in range(nh):
+                    v = tmp[i, jp] + log_ah[i, ip]
+                    if v > best:
+                        best, arg = v, i
+                new[ip * ne + jp] = best + log_obs[t, ip * ne + jp]
+                back_h[t, ip, jp] = arg
+        delta[:] = new
+    path = np.empty(T, dtype=np.int64)
+    path[T - 1] = np.argmax(delta)
+    for t in range(T - 1, 0, -1):
+        ip, jp = path[t] // ne, path[t] % ne
+        i = back_h[t, ip, jp]
+        path[t - 1] = i * ne + back_e[t, i, jp]
+    return path

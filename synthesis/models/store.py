@@ -1,0 +1,66 @@
+"""Versioned model files: one .npz holding the fitted arrays and a JSON header (model, states, options, seed,
+training metadata such as corpus id and split). Loaded with ``allow_pickle=False``: no code is ever unpickled."""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "visual-prosody-lab/dbn"
+VERSION = 1
+HEADER = "__header__"
+
+
+class Stored:
+    """``save`` for models that provide ``arrays()``, ``config()`` and ``metadata``."""
+
+    def save(self, path, metadata=None):
+        """Write the model to ``path`` (npz); ``metadata`` (JSON-serialisable) is merged into the recorded one."""
+        return save_model(self, path, metadata=metadata)
+
+
+def save_model(model, path, metadata=None):
+    recorded = model.metadata
+    model.metadata = {**recorded, **(metadata or {})}
+    try:
+        header = json.dumps({"format": FORMAT, "version": VERSION, **model.config()})
+    except TypeError as error:
+        model.metadata = recorded
+        raise ValueError(f"{path}: model metadata must be JSON-serialisable ({error})") from None
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    with open(partial, "wb") as handle:
+        np.savez(handle, **{HEADER: np.array(header)}, **model.arrays())
+    os.replace(partial, path)   # a crash mid-write never leaves a truncated model behind
+    return path
+
+
+def read_header(path):
+    """The JSON header of a saved model, checked for format and version."""
+    with np.load(path, allow_pickle=False) as archive:
+        return _header(path, archive)
+
+
+def _header(path, archive):
+    if HEADER not in archive.files:
+        raise ValueError(f"{path}: not a model file (no {HEADER} entry)")
+    header = json.loads(str(archive[HEADER]))
+    if header.get("format") != FORMAT:
+        raise ValueError(f"{path}: unknown format {header.get('format')!r}, expected {FORMAT!r}")
+    if header.get("version") != VERSION:
+        raise ValueError(f"{path}: model file version {header.get('version')}, this code reads version {VERSION}")
+    return header
+
+
+def load_model(path):
+    """The model saved at ``path``, ready to ``synthesize``."""
+    from . import make_model
+
+    with np.load(path, allow_pickle=False) as archive:
+        header = _header(path, archive)
+        arrays = {name: archive[name] for name in archive.files if name != HEADER}
+    model = make_model(header["model"], seed=header["seed"], **header["states"], **header["options"])
+    model.set_arrays(arrays)
+    model.set_fit_state(header)
+    return model
