@@ -19,28 +19,25 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
+from synthesis.features.headpose import euler_to_matrix, matrix_to_euler
 from synthesis.streams import FPS
 
 KEY_FPS = 10
 
-# Head angles are (pitch, roll, yaw), as synthesis.streams.HEAD_COLUMNS. The rotation is
-# R = Ry(yaw) @ Rx(pitch) @ Rz(roll), i.e. scipy's intrinsic "YXZ" sequence on (yaw, pitch, roll):
-# x points to the subject's left, y up, z forward, as in IEMOCAP's MOCAP_rotated frame.
-EULER_SEQUENCE = "YXZ"
-_TO_SEQUENCE = [2, 0, 1]     # (pitch, roll, yaw) -> (yaw, pitch, roll)
-_FROM_SEQUENCE = [1, 2, 0]   # (yaw, pitch, roll) -> (pitch, roll, yaw)
 
 
 def euler_to_quat(head):
-    """head (T, 3) pitch, roll, yaw in radians -> unit quaternions (T, 4) (w, x, y, z)."""
-    head = np.asarray(head, float)
-    return Rotation.from_euler(EULER_SEQUENCE, head[:, _TO_SEQUENCE]).as_quat(scalar_first=True)
+    """head (T, 3) pitch, roll, yaw in radians -> unit quaternions (T, 4) (w, x, y, z).
+
+    The Euler convention is the feature extractor's (``synthesis.features.headpose``), used through
+    its matrices so that it is defined in one place.
+    """
+    return Rotation.from_matrix(euler_to_matrix(head)).as_quat(scalar_first=True)
 
 
 def quat_to_euler(q):
     """Unit quaternions (T, 4) (w, x, y, z) -> head (T, 3) pitch, roll, yaw in radians."""
-    angles = Rotation.from_quat(np.asarray(q, float), scalar_first=True).as_euler(EULER_SEQUENCE)
-    return angles[:, _FROM_SEQUENCE]
+    return matrix_to_euler(Rotation.from_quat(np.asarray(q, float), scalar_first=True).as_matrix())
 
 
 def quat_mul(a, b):

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from synthesis.features.headpose import euler_to_matrix, matrix_to_euler
 from synthesis.smoothing import (
     euler_to_quat,
     interpolate_quaternions,
@@ -34,6 +35,9 @@ def test_euler_round_trip_and_axes():
     rng = np.random.default_rng(0)
     head = rng.uniform(-0.6, 0.6, (50, 3))
     np.testing.assert_allclose(quat_to_euler(euler_to_quat(head)), head, atol=1e-12)
+    # the same rotation as the feature extractor's matrices
+    rotated = Rotation.from_quat(euler_to_quat(head), scalar_first=True).as_matrix()
+    np.testing.assert_allclose(rotated, euler_to_matrix(head), atol=1e-12)
     # a pure pitch is a rotation about x, a pure roll about z, a pure yaw about y
     for column, axis in [(0, [1, 0, 0]), (1, [0, 0, 1]), (2, [0, 1, 0])]:
         angles = np.zeros((1, 3))
@@ -135,15 +139,16 @@ def test_smooth_head_keeps_constant_and_keyframes():
     assert np.abs(np.diff(out, 2, axis=0)).max() < np.abs(np.diff(head, 2, axis=0)).max()
 
 
-def test_smooth_head_survives_quaternion_sign_flips():
-    # yaw crossing pi arrives wrapped to -pi; those keys come from the other hemisphere
-    yaw = np.linspace(3.0, 3.3, 121)
-    wrapped = np.angle(np.exp(1j * yaw))
-    head = np.stack([np.zeros(121), np.zeros(121), wrapped], axis=1)
+def test_squad_survives_quaternion_sign_flips():
+    # a full uniform turn about a tilted axis: the keys' quaternions (canonicalised by the Euler
+    # conversion) jump to the other hemisphere somewhere, yet the path is the exact uniform turn
+    axis = np.array([1.0, 1.0, 1.0]) / np.sqrt(3)
+    turn = Rotation.from_rotvec(np.linspace(0, 2 * np.pi, 121)[:, None] * axis)
+    head = matrix_to_euler(turn.as_matrix())
     keys = euler_to_quat(head[::12])
     assert np.any(np.sum(keys[1:] * keys[:-1], axis=1) < 0)
-    out = smooth_head(head)
-    np.testing.assert_allclose(np.unwrap(out[:, 2]), yaw, atol=1e-9)
+    path = interpolate_quaternions(keys, np.arange(121) / 12)
+    np.testing.assert_allclose(np.abs(np.sum(path * turn.as_quat(scalar_first=True), axis=1)), 1.0, atol=1e-12)
 
 
 def test_smooth_eyebrow_passes_through_keys_and_keeps_constant():
