@@ -25,7 +25,6 @@ from synthesis.streams import FPS
 KEY_FPS = 10
 
 
-
 def euler_to_quat(head):
     """head (T, 3) pitch, roll, yaw in radians -> unit quaternions (T, 4) (w, x, y, z).
 
