@@ -1,0 +1,39 @@
+from django.contrib import admin
+
+from .models import Invite, Rater, Response, Study, Trial
+
+
+class InviteInline(admin.TabularInline):
+    model = Invite
+    extra = 0
+    readonly_fields = ["token", "created"]
+
+
+@admin.register(Study)
+class StudyAdmin(admin.ModelAdmin):
+    list_display = ["slug", "title", "kind", "stimulus_set", "active", "created"]
+    list_filter = ["kind", "active"]
+    readonly_fields = ["code", "created"]
+    inlines = [InviteInline]
+
+
+@admin.register(Rater)
+class RaterAdmin(admin.ModelAdmin):
+    list_display = ["__str__", "external_id", "state", "session", "released", "created", "last_seen", "finished_at"]
+    list_filter = ["study", "state", "released"]
+    search_fields = ["external_id", "platform_study_id", "platform_session_id"]
+    readonly_fields = ["token", "index", "seed", "design_hash", "created"]
+
+
+@admin.register(Trial)
+class TrialAdmin(admin.ModelAdmin):
+    list_display = ["__str__", "session", "stimulus", "left", "right", "attention_check"]
+    list_filter = ["rater__study", "session", "attention_check"]
+    raw_id_fields = ["rater", "stimulus", "left", "right", "repeat_of"]
+
+
+@admin.register(Response)
+class ResponseAdmin(admin.ModelAdmin):
+    list_display = ["trial", "score", "side", "playback_failed", "attention_passed", "response_time_ms", "created"]
+    list_filter = ["trial__rater__study", "playback_failed", "attention_passed"]
+    raw_id_fields = ["trial"]

@@ -1,0 +1,127 @@
+"""Admitting raters: one trial list per person, written whole at start, within the study's quota."""
+from datetime import timedelta
+
+from django.db import IntegrityError, transaction
+from django.db.models import Count, Q
+from django.utils import timezone
+
+from stimuli.models import Stimulus
+
+from . import designs
+from .models import DONE, ENDED, RATING, Rater, Study, Trial
+
+
+class StudyFull(Exception):
+    """Every quota slot is held by a rater who is active or finished."""
+
+
+def study_config(study):
+    return designs.full_config(study.kind, study.config)
+
+
+def stimulus_dicts(study):
+    fields = ("id", "condition", "speaker", "sentence", "mismatched")
+    return list(Stimulus.objects.filter(stimulus_set=study.stimulus_set).values(*fields))
+
+
+def study_design_hash(study):
+    return designs.design_hash(study.kind, study.config, stimulus_dicts(study))
+
+
+def release_abandoned(study, now=None):
+    """Free the slots of raters silent for longer than ``abandon_minutes``; returns how many."""
+    minutes = int(study_config(study)["abandon_minutes"])
+    if minutes <= 0:
+        return 0
+    cutoff = (now or timezone.now()) - timedelta(minutes=minutes)
+    stale = study.raters.filter(released=False, last_seen__lt=cutoff).exclude(state__in=[DONE, ENDED])
+    return stale.update(released=True)
+
+
+def holding_slots(study):
+    return study.raters.filter(released=False)
+
+
+def _coverage(study):
+    """Stimulus id -> trials of raters still holding a slot (attention checks and practice excluded)."""
+    rows = (
+        Trial.objects.filter(rater__study=study, rater__released=False, session__gt=0, attention_check="")
+        .values("stimulus_id")
+        .annotate(n=Count("id"))
+    )
+    return {r["stimulus_id"]: r["n"] for r in rows}
+
+
+def admit(study, external_id, platform_study_id="", platform_session_id="", user_agent=""):
+    """The rater for ``external_id``: the existing one (resumed) or a new one with its trial list.
+
+    Serialised per study (row lock), so concurrent arrivals get distinct indices and quotas hold.
+    """
+    for _ in range(3):
+        try:
+            return _admit_once(study, external_id, platform_study_id, platform_session_id, user_agent)
+        except IntegrityError:
+            continue  # a concurrent entry for the same person won: the next pass finds that rater
+    raise IntegrityError(f"could not admit rater {external_id!r} to study {study.slug}")
+
+
+def _admit_once(study, external_id, platform_study_id, platform_session_id, user_agent):
+    config = study_config(study)
+    with transaction.atomic():
+        study = Study.objects.select_for_update().get(pk=study.pk)
+        rater = study.raters.filter(external_id=external_id).first()
+        release_abandoned(study)
+        quota = int(config["quota"])
+        if rater is not None:
+            if rater.released and rater.state not in (DONE, ENDED):
+                if quota and holding_slots(study).count() >= quota:
+                    raise StudyFull(study.slug)
+                rater.released = False
+            rater.last_seen = timezone.now()
+            rater.save(update_fields=["released", "last_seen"])
+            return rater, False
+        if quota and holding_slots(study).count() >= quota:
+            raise StudyFull(study.slug)
+        index = study.raters.count()
+        stimuli = stimulus_dicts(study)
+        coverage = _coverage(study) if study.kind == RATING else None
+        specs = designs.build_trials(study.kind, stimuli, study.config, study.seed, index, coverage)
+        rater = Rater.objects.create(
+            study=study, external_id=external_id, platform_study_id=platform_study_id[:128],
+            platform_session_id=platform_session_id[:128], index=index,
+            seed=designs.rater_seed(study.seed, index),
+            design_hash=designs.design_hash(study.kind, study.config, stimuli), user_agent=user_agent[:300],
+        )
+        trials = [
+            Trial(
+                rater=rater, session=s.session, index=i, stimulus_id=s.stimulus, left_id=s.left,
+                right_id=s.right, attention_check=s.attention_check, instructed_score=s.instructed_score,
+                instructed_side=s.instructed_side,
+            )
+            for i, s in enumerate(specs)
+        ]
+        Trial.objects.bulk_create(trials)
+        for trial, spec in zip(trials, specs):
+            if spec.repeat_of is not None:
+                trial.repeat_of = trials[spec.repeat_of]
+                trial.save(update_fields=["repeat_of"])
+        return rater, True
+
+
+def next_trial(rater):
+    """The first unanswered trial up to the rater's current session, or None."""
+    return (
+        rater.trials.filter(session__lte=rater.session, response__isnull=True).order_by("index").first()
+    )
+
+
+def attention_failures(rater):
+    return rater.trials.filter(response__attention_passed=False).count()
+
+
+def progress(rater):
+    """(answered, total) over the analysed trials and attention checks, practice excluded."""
+    counts = rater.trials.filter(session__gt=0).aggregate(
+        total=Count("id"), answered=Count("id", filter=Q(response__isnull=False))
+    )
+    return counts["answered"], counts["total"]

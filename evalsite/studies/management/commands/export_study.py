@@ -1,0 +1,31 @@
+"""Write a study's answered trials as a tidy CSV or JSON table (one row per trial)."""
+import sys
+
+from django.core.management.base import BaseCommand, CommandError
+
+from ...export import study_frame
+from ...models import Study
+
+
+class Command(BaseCommand):
+    help = "Export a study's raw trials (practice excluded) as CSV or JSON."
+
+    def add_arguments(self, parser):
+        parser.add_argument("study", help="study slug")
+        parser.add_argument("--format", choices=["csv", "json"], default="csv")
+        parser.add_argument("--out", help="file to write (default: standard output)")
+        parser.add_argument("--no-playback", action="store_true", help="leave out the playback-log summary columns")
+
+    def handle(self, *args, **o):
+        study = Study.objects.filter(slug=o["study"]).first()
+        if study is None:
+            known = ", ".join(Study.objects.values_list("slug", flat=True)) or "none"
+            raise CommandError(f"no study {o['study']!r} (known: {known})")
+        frame = study_frame(study, with_playback=not o["no_playback"])
+        text = frame.to_csv(index=False) if o["format"] == "csv" else frame.to_json(orient="records", indent=1)
+        if o["out"]:
+            with open(o["out"], "w", encoding="utf-8") as f:
+                f.write(text)
+            self.stderr.write(f"{study.slug}: {len(frame)} rows -> {o['out']}")
+        else:
+            sys.stdout.write(text)

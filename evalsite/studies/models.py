@@ -1,0 +1,152 @@
+"""Studies, raters, their fixed trial lists and their answers.
+
+A rater's whole trial list is written when the rater starts, so resume, audit and export replay
+exactly what the rater saw. Answers are unique per trial and per idempotency key, so a retried or
+repeated submit can never store a second answer.
+"""
+from django.db import models
+from django.utils import timezone
+
+from evalsite.lib import opaque_id
+
+RATING = "rating"
+PREFERENCE = "preference"
+KINDS = [(RATING, "Naturalness rating (slider)"), (PREFERENCE, "Preference (A/B)")]
+
+# Rater states, in the order a rater goes through them.
+CONSENT, INSTRUCTIONS, TRIALS, BREAK, DONE, ENDED = "consent", "instructions", "trials", "break", "done", "ended"
+STATES = [
+    (CONSENT, "Consent"),
+    (INSTRUCTIONS, "Instructions"),
+    (TRIALS, "Trials"),
+    (BREAK, "Break"),
+    (DONE, "Completed"),
+    (ENDED, "Ended early (attention checks)"),
+]
+
+INSTRUCTED, REPEAT = "instructed", "repeat"
+ATTENTION_CHECKS = [("", "None"), (INSTRUCTED, "Instructed response"), (REPEAT, "Repeated stimulus")]
+
+LEFT, RIGHT, NONE = "left", "right", "none"
+
+
+class Study(models.Model):
+    """A rating or preference study over one stimulus set; ``config`` holds the design options."""
+
+    slug = models.SlugField(unique=True)
+    title = models.CharField(max_length=200)
+    kind = models.CharField(max_length=16, choices=KINDS)
+    stimulus_set = models.ForeignKey("stimuli.StimulusSet", on_delete=models.PROTECT, related_name="studies")
+    # The public link carries this opaque code, not the slug, so raters learn nothing from the URL.
+    code = models.CharField(max_length=32, unique=True, default=opaque_id, editable=False)
+    completion_code = models.CharField(max_length=32, default=opaque_id)
+    seed = models.BigIntegerField(default=0)
+    config = models.JSONField(default=dict, blank=True)
+    active = models.BooleanField(default=True)
+    created = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        verbose_name_plural = "studies"
+        ordering = ["slug"]
+
+    def __str__(self):
+        return self.slug
+
+
+class Invite(models.Model):
+    """A one-person entry token for studies run without a recruitment platform."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="invites")
+    token = models.CharField(max_length=32, unique=True, default=opaque_id, editable=False)
+    note = models.CharField(max_length=200, blank=True)
+    created = models.DateTimeField(auto_now_add=True)
+
+    def __str__(self):
+        return self.token
+
+
+class Rater(models.Model):
+    """One participant in one study. ``token`` is the rater's secret: it is the only id in rater URLs."""
+
+    study = models.ForeignKey(Study, on_delete=models.PROTECT, related_name="raters")
+    token = models.CharField(max_length=32, unique=True, default=opaque_id, editable=False)
+    # PROLIFIC_PID, or "invite:<token>": what makes a returning rater the same rater.
+    external_id = models.CharField(max_length=128)
+    platform_study_id = models.CharField(max_length=128, blank=True)
+    platform_session_id = models.CharField(max_length=128, blank=True)
+    index = models.PositiveIntegerField(help_text="order of arrival; drives left/right counterbalancing")
+    seed = models.BigIntegerField()
+    design_hash = models.CharField(max_length=64)
+    state = models.CharField(max_length=16, choices=STATES, default=CONSENT)
+    session = models.PositiveSmallIntegerField(default=1, help_text="the session the rater is in or going to")
+    released = models.BooleanField(default=False, help_text="abandoned: no longer holds a quota slot")
+    user_agent = models.CharField(max_length=300, blank=True)
+    created = models.DateTimeField(auto_now_add=True)
+    last_seen = models.DateTimeField(default=timezone.now)
+    consented_at = models.DateTimeField(null=True, blank=True)
+    break_started_at = models.DateTimeField(null=True, blank=True)
+    finished_at = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        constraints = [
+            models.UniqueConstraint(fields=["study", "external_id"], name="one_rater_per_person"),
+            models.UniqueConstraint(fields=["study", "index"], name="unique_rater_index"),
+        ]
+        ordering = ["study", "index"]
+
+    def __str__(self):
+        return f"{self.study.slug}#{self.index}"
+
+
+class Trial(models.Model):
+    """One planned presentation. Rating trials use ``stimulus``; preference trials ``left`` and ``right``."""
+
+    id = models.CharField(primary_key=True, max_length=32, default=opaque_id, editable=False)
+    rater = models.ForeignKey(Rater, on_delete=models.CASCADE, related_name="trials")
+    session = models.PositiveSmallIntegerField(help_text="0 = practice")
+    index = models.PositiveIntegerField(help_text="position in the rater's whole list")
+    stimulus = models.ForeignKey("stimuli.Stimulus", null=True, blank=True, on_delete=models.PROTECT, related_name="+")
+    left = models.ForeignKey("stimuli.Stimulus", null=True, blank=True, on_delete=models.PROTECT, related_name="+")
+    right = models.ForeignKey("stimuli.Stimulus", null=True, blank=True, on_delete=models.PROTECT, related_name="+")
+    attention_check = models.CharField(max_length=16, choices=ATTENTION_CHECKS, blank=True, default="")
+    # Instructed checks: the score (rating) or side (preference) the rater was asked to give.
+    instructed_score = models.FloatField(null=True, blank=True)
+    instructed_side = models.CharField(max_length=8, blank=True)
+    repeat_of = models.ForeignKey("self", null=True, blank=True, on_delete=models.CASCADE, related_name="repeats")
+
+    class Meta:
+        constraints = [models.UniqueConstraint(fields=["rater", "index"], name="unique_trial_position")]
+        ordering = ["rater", "index"]
+
+    @property
+    def practice(self):
+        return self.session == 0
+
+    def __str__(self):
+        return f"{self.rater}:{self.index}"
+
+
+class Response(models.Model):
+    """The one answer to a trial; ``key`` is the client's idempotency key for that trial attempt."""
+
+    trial = models.OneToOneField(Trial, on_delete=models.CASCADE, related_name="response")
+    key = models.UUIDField(unique=True)
+    score = models.FloatField(null=True, blank=True)
+    side = models.CharField(max_length=8, blank=True, help_text="left, right or none")
+    playback_failed = models.BooleanField(default=False)
+    played_to_end = models.BooleanField(default=False)
+    response_time_ms = models.PositiveIntegerField(null=True, blank=True, help_text="from answerable to submit")
+    page_time_ms = models.PositiveIntegerField(null=True, blank=True, help_text="from page load to submit")
+    log = models.JSONField(default=list, blank=True)
+    attention_passed = models.BooleanField(null=True, blank=True)
+    created = models.DateTimeField(auto_now_add=True)
+
+    def __str__(self):
+        return f"answer to {self.trial_id}"
+
+
+class EntryAttempt(models.Model):
+    """One hit on a study link, kept briefly for the per-address rate limit (shared by all workers)."""
+
+    address = models.GenericIPAddressField()
+    created = models.DateTimeField(auto_now_add=True, db_index=True)

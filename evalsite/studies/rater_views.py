@@ -1,0 +1,175 @@
+"""What raters see: entry by link, consent, instructions, trials, break and completion.
+
+Rater URLs carry only the rater's opaque token and opaque trial and stimulus ids; nothing here
+names a condition.
+"""
+import json
+import re
+from datetime import timedelta
+
+from django.http import JsonResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.urls import reverse
+from django.utils import timezone
+from django.views.decorators.http import require_GET, require_POST
+
+from evalsite.lib import opaque_id
+
+from .answers import AnswerError, submit
+from .assignment import StudyFull, admit, next_trial, progress, study_config
+from .models import BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, RATING, TRIALS, Invite, Rater, Study
+from .ratelimit import allow_entry
+
+PLATFORM_ID = re.compile(r"^[A-Za-z0-9_.-]{1,128}$")
+PLATFORM_PARAMS = ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID")
+
+
+def refuse(request, status, message):
+    return render(request, "studies/refused.html", {"message": message}, status=status)
+
+
+def _external_id(request, study):
+    """The person behind this link hit, or (None, message) when the link cannot admit anyone."""
+    for name in PLATFORM_PARAMS:
+        value = request.GET.get(name, "")
+        if value and not PLATFORM_ID.match(value):
+            return None, f"{name} must be 1-128 letters, digits, '.', '_' or '-'"
+    if "invite" in request.GET:
+        invite = Invite.objects.filter(study=study, token=request.GET["invite"][:64]).first()
+        if invite is None:
+            return None, "this invitation is not valid for this study"
+        return f"invite:{invite.token}", None
+    if request.GET.get("PROLIFIC_PID"):
+        return f"prolific:{request.GET['PROLIFIC_PID']}", None
+    if study_config(study)["open_entry"]:
+        # A bare link: the browser keeps its own id, so a reload resumes instead of starting over.
+        key = f"open:{study.code}"
+        request.session.setdefault(key, opaque_id())
+        return f"open:{request.session[key]}", None
+    return None, "this study link needs a PROLIFIC_PID or an invite token"
+
+
+@require_GET
+def study_entry(request, code):
+    study = Study.objects.filter(code=code[:64], active=True).first()
+    if study is None:
+        return refuse(request, 404, "There is no open study at this address.")
+    if not allow_entry(request):
+        return refuse(request, 429, "Too many attempts from your network. Please wait a minute and try again.")
+    external_id, problem = _external_id(request, study)
+    if problem:
+        return refuse(request, 400, f"This link is incomplete: {problem}.")
+    try:
+        rater, _ = admit(
+            study, external_id, request.GET.get("STUDY_ID", ""), request.GET.get("SESSION_ID", ""),
+            request.META.get("HTTP_USER_AGENT", ""),
+        )
+    except StudyFull:
+        return refuse(request, 403, "This study has all the participants it needs. Thank you for your interest.")
+    return redirect("rater_home", token=rater.token)
+
+
+def _rater(token):
+    return get_object_or_404(Rater.objects.select_related("study"), token=token[:64])
+
+
+def _trial_context(rater, trial, config):
+    answered, total = progress(rater)
+    if trial.stimulus_id:
+        videos = [{"label": "", "url": reverse("stimulus_media", args=[trial.stimulus_id])}]
+    else:
+        videos = [
+            {"label": "A", "url": reverse("stimulus_media", args=[trial.left_id])},
+            {"label": "B", "url": reverse("stimulus_media", args=[trial.right_id])},
+        ]
+    client = {
+        "trial": trial.pk,
+        "answer_url": reverse("rater_answer", args=[rater.token, trial.pk]),
+        "home_url": reverse("rater_home", args=[rater.token]),
+    }
+    return {
+        "rater": rater, "trial": trial, "videos": videos, "client": json.dumps(client),
+        "answered": answered, "total": total, "percent": round(100 * answered / total) if total else 0,
+        "allow_none": bool(config.get("allow_no_preference")),
+        "instructed_target": {0.0: "less natural", 5.0: "more natural"}.get(trial.instructed_score),
+    }
+
+
+@require_GET
+def rater_home(request, token):
+    rater = _rater(token)
+    Rater.objects.filter(pk=rater.pk).update(last_seen=timezone.now())
+    config = study_config(rater.study)
+    context = {"rater": rater, "study": rater.study, "config": config}
+    if rater.state == CONSENT:
+        return render(request, "studies/consent.html", context)
+    if rater.state == INSTRUCTIONS:
+        template = "rating" if rater.study.kind == RATING else "preference"
+        return render(request, f"studies/instructions_{template}.html", context)
+    if rater.state == BREAK:
+        return render(request, "studies/break.html", {**context, "wait_minutes": _break_left(rater, config)})
+    if rater.state in (DONE, ENDED):
+        return render(request, "studies/done.html", context)
+    trial = next_trial(rater)
+    template = "rating_trial" if trial.stimulus_id else "preference_trial"
+    return render(request, f"studies/{template}.html", {**context, **_trial_context(rater, trial, config)})
+
+
+def _break_left(rater, config):
+    """Whole minutes the rater must still wait before the next session (0 when free to go on)."""
+    ready = rater.break_started_at + timedelta(minutes=float(config["min_break_minutes"]))
+    return max(0, int((ready - timezone.now()).total_seconds() + 59) // 60)
+
+
+def _step(token, expected, change):
+    """Apply ``change`` to the rater when in state ``expected``; always lands back on the home page."""
+    rater = _rater(token)
+    if rater.state == expected:
+        change(rater)
+        rater.last_seen = timezone.now()
+        rater.save()
+    return redirect("rater_home", token=rater.token)
+
+
+@require_POST
+def rater_consent(request, token):
+    if request.POST.get("agree") != "yes":
+        return refuse(request, 400, "You can take part only after agreeing to the consent form.")
+
+    def agree(rater):
+        rater.state, rater.consented_at = INSTRUCTIONS, timezone.now()
+
+    return _step(token, CONSENT, agree)
+
+
+@require_POST
+def rater_start(request, token):
+    def start(rater):
+        rater.state = TRIALS
+
+    return _step(token, INSTRUCTIONS, start)
+
+
+@require_POST
+def rater_continue(request, token):
+    rater = _rater(token)
+    if rater.state == BREAK and _break_left(rater, study_config(rater.study)) > 0:
+        return redirect("rater_home", token=rater.token)
+
+    def resume(rater):
+        rater.state, rater.session = TRIALS, rater.session + 1
+
+    return _step(token, BREAK, resume)
+
+
+@require_POST
+def rater_answer(request, token, trial_id):
+    try:
+        payload = json.loads(request.body or b"null")
+    except (ValueError, UnicodeDecodeError):
+        return JsonResponse({"ok": False, "error": "the body is not valid JSON"}, status=400)
+    try:
+        status, body = submit(token[:64], trial_id[:64], payload)
+    except AnswerError as error:
+        return JsonResponse({"ok": False, "error": str(error)}, status=error.status)
+    return JsonResponse(body, status=status)

@@ -1,0 +1,201 @@
+"""Simulated raters that go through the real rater pages and answer endpoint, for dry runs and tests.
+
+A driver speaks HTTP (``requests`` against a running server) or calls the site in-process (Django's
+test client); either way every page and answer goes through the same views, CSRF checks included.
+The simulator reads stimulus conditions from the database, never from the pages (they carry none).
+"""
+import json
+import re
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from html import unescape
+
+import numpy as np
+
+# Illustrative defaults shaped like the paper's Fig. 8 (Original 3.4, No Head 2.32, jDBN-3 close to
+# Original, Separate and Only Head lower) and Fig. 9 (jDBN-3 preferred to Separate 57.6% of the
+# time; Original preferred to both). Only 3.4, 2.32 and 0.576 are from the paper's text.
+FIG8_MEANS = {
+    "original": 3.40, "no_eyebrow": 3.38, "no_head": 2.32, "separate": 2.95,
+    "only_head": 2.93, "jdbn1": 3.05, "jdbn2": 3.15, "jdbn3": 3.30,
+}
+FIG9_PREFERENCES = {"jdbn3-separate": 0.576, "original-separate": 0.70, "original-jdbn3": 0.62}
+
+CSRF_INPUT = re.compile(r'name="csrfmiddlewaretoken" value="([^"]+)"')
+TRIAL_DATA = re.compile(r'<script type="application/json" id="trial-data">(.*?)</script>', re.S)
+VIDEO_ID = re.compile(r'<video class="stimulus" src="[^"]*/m/([^"/]+)\.mp4"')
+INSTRUCTION = re.compile(r'id="instruction">(.*?)</p>', re.S)
+ACTION = re.compile(r'<form method="post" action="([^"]+)"')
+
+
+@dataclass
+class EffectModel:
+    means: dict = field(default_factory=lambda: dict(FIG8_MEANS))
+    preferences: dict = field(default_factory=lambda: dict(FIG9_PREFERENCES))
+    rater_sd: float = 0.4  # per-rater offset of the whole scale
+    noise_sd: float = 0.7  # per-trial noise
+    no_preference: float = 0.0  # chance of "no preference" where the study offers it
+    lapse: float = 0.0  # chance of ignoring an instructed attention check
+    playback_failure: float = 0.0  # chance of pressing "video does not play"
+
+    def score(self, condition, bias, rng):
+        return float(np.clip(round(self.means[condition] + bias + rng.normal(0, self.noise_sd), 2), 0, 5))
+
+    def prefers_first(self, a, b, rng):
+        """Whether a rater shown conditions a and b picks a."""
+        if f"{a}-{b}" in self.preferences:
+            return rng.random() < self.preferences[f"{a}-{b}"]
+        if f"{b}-{a}" in self.preferences:
+            return rng.random() >= self.preferences[f"{b}-{a}"]
+        return rng.random() < 0.5
+
+
+def parse_pairs(text, cast=float):
+    """"a=1,b=2" -> {"a": 1.0, "b": 2.0}; names the bad item on error."""
+    out = {}
+    for item in filter(None, (part.strip() for part in (text or "").split(","))):
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"expected NAME=VALUE, got {item!r}")
+        out[name.strip()] = cast(value)
+    return out
+
+
+class ClientDriver:
+    """In-process: Django's test client with CSRF enforced, as a browser would meet it."""
+
+    def __init__(self):
+        from django.test import Client
+
+        self.client = Client(enforce_csrf_checks=True)
+
+    def get(self, path):
+        r = self.client.get(path, follow=True)
+        return r.status_code, r.content.decode()
+
+    def post_form(self, path, data):
+        r = self.client.post(path, data, follow=True)
+        return r.status_code, r.content.decode()
+
+    def post_json(self, path, body, csrf):
+        r = self.client.post(path, body, content_type="application/json", headers={"X-CSRFToken": csrf})
+        return r.status_code, r.content.decode()
+
+
+class HttpDriver:
+    """Over the network with ``requests``, against a running server at ``base_url``."""
+
+    def __init__(self, base_url, timeout=30):
+        import requests
+
+        self.base, self.timeout = base_url.rstrip("/"), timeout
+        self.session = requests.Session()
+
+    def _headers(self):
+        return {"Referer": self.base + "/"}
+
+    def get(self, path):
+        r = self.session.get(self.base + path, timeout=self.timeout)
+        return r.status_code, r.text
+
+    def post_form(self, path, data):
+        r = self.session.post(self.base + path, data=data, headers=self._headers(), timeout=self.timeout)
+        return r.status_code, r.text
+
+    def post_json(self, path, body, csrf):
+        headers = {**self._headers(), "X-CSRFToken": csrf}
+        r = self.session.post(self.base + path, json=body, headers=headers, timeout=self.timeout)
+        return r.status_code, r.text
+
+
+@dataclass
+class RaterRun:
+    external_id: str
+    state: str = "started"
+    answers: list = field(default_factory=list)  # (trial id, idempotency key) of every stored answer
+    errors: list = field(default_factory=list)
+
+
+def _answer(page, effect, bias, rng, conditions, allow_none):
+    """The JSON body a rater with this effect model sends for the trial on ``page``."""
+    ids = VIDEO_ID.findall(page)
+    instruction = unescape(INSTRUCTION.search(page).group(1)) if INSTRUCTION.search(page) else ""
+    body = {"key": str(uuid.UUID(bytes=rng.bytes(16), version=4)), "played_to_end": True,
+            "response_time_ms": int(rng.gamma(4, 600)), "log": [{"t": 0, "type": "play"}, {"t": 1000, "type": "ended"}]}
+    if rng.random() < effect.playback_failure:
+        return {**body, "playback_failed": True, "played_to_end": False}
+    lapse = rng.random() < effect.lapse
+    if len(ids) == 1:
+        if instruction and not lapse:
+            body["score"] = 5.0 if "more natural" in instruction else 0.0
+        else:
+            body["score"] = effect.score(conditions[ids[0]], bias, rng)
+        return body
+    if instruction and not lapse:
+        body["side"] = "left" if "<b>A</b>" in instruction else "right"
+    elif allow_none and rng.random() < effect.no_preference:
+        body["side"] = "none"
+    else:
+        first = effect.prefers_first(conditions[ids[0]], conditions[ids[1]], rng)
+        body["side"] = "left" if first else "right"
+    return body
+
+
+def run_rater(driver, entry_path, external_id, effect, rng, conditions, max_steps=2000):
+    """Take one rater from the study link to the end (or to a break they must wait out)."""
+    run = RaterRun(external_id)
+    bias = rng.normal(0, effect.rater_sd)
+    status, page = driver.get(f"{entry_path}?PROLIFIC_PID={external_id}&STUDY_ID=sim&SESSION_ID={external_id}")
+    for _ in range(max_steps):
+        if status >= 400:
+            run.state = "refused"
+            run.errors.append((status, page[:200]))
+            return run
+        csrf = CSRF_INPUT.search(page)
+        if 'id="completion-code"' in page or "The study has ended" in page:
+            run.state = "done" if 'id="completion-code"' in page else "ended"
+            return run
+        if 'id="wait"' in page:
+            run.state = "on_break"
+            return run
+        data = TRIAL_DATA.search(page)
+        if data:
+            client = json.loads(data.group(1))
+            body = _answer(page, effect, bias, rng, conditions, 'id="choose-none"' in page)
+            code, reply = driver.post_json(client["answer_url"], body, csrf.group(1))
+            if code in (200, 201):
+                run.answers.append((client["trial"], body["key"]))
+            else:
+                run.errors.append((code, reply[:200]))
+            status, page = driver.get(client["home_url"])
+            continue
+        action = ACTION.search(page)
+        if action is None:
+            run.state = "stuck"
+            return run
+        status, page = driver.post_form(unescape(action.group(1)), {"csrfmiddlewaretoken": csrf.group(1), "agree": "yes"})
+    run.state = "stuck"
+    return run
+
+
+def simulate(study, raters, effect=None, seed=0, base_url=None, workers=1, first=0):
+    """Run ``raters`` simulated raters (ids sim-<seed>-<i>) through ``study``; returns their RaterRuns."""
+    from django.urls import reverse
+
+    from stimuli.models import Stimulus
+
+    effect = effect or EffectModel()
+    conditions = dict(Stimulus.objects.filter(stimulus_set=study.stimulus_set).values_list("id", "condition"))
+    entry = reverse("study_entry", args=[study.code])
+
+    def one(i):
+        driver = HttpDriver(base_url) if base_url else ClientDriver()
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), i]))
+        return run_rater(driver, entry, f"sim-{seed}-{i}", effect, rng, conditions)
+
+    indices = range(first, first + raters)
+    if workers <= 1:
+        return [one(i) for i in indices]
+    with ThreadPoolExecutor(workers) as pool:
+        return list(pool.map(one, indices))

@@ -1,0 +1,227 @@
+// One trial page: click-to-play videos, answer enabled after every video has played to the end,
+// a per-trial event log, and a submit that retries with the same idempotency key until stored.
+(function () {
+  "use strict";
+  var data = JSON.parse(document.getElementById("trial-data").textContent);
+  var csrf = document.querySelector("[name=csrfmiddlewaretoken]").value;
+  var t0 = performance.now();
+  var log = [];
+  var videos = Array.prototype.slice.call(document.querySelectorAll("video.stimulus"));
+  var playButtons = Array.prototype.slice.call(document.querySelectorAll("button.play"));
+  var ended = videos.map(function () { return false; });
+  var furthest = videos.map(function () { return 0; });
+  var slider = document.getElementById("score");
+  var choices = Array.prototype.slice.call(document.querySelectorAll("button.choice"));
+  var submitButton = document.getElementById("submit");
+  var statusLine = document.getElementById("status");
+  var touched = false;
+  var side = null;
+  var answerableAt = null;
+  var sending = false;
+
+  function now() { return Math.round(performance.now() - t0); }
+  function note(type, video, extra) {
+    var event = { t: now(), type: type };
+    if (video !== null) event.video = video;
+    for (var k in extra || {}) event[k] = extra[k];
+    if (log.length < 480) log.push(event);
+  }
+  function say(text) { statusLine.textContent = text; }
+  function allEnded() { return ended.every(Boolean); }
+  function answered() { return slider ? touched : side !== null; }
+
+  function refresh() {
+    var open = allEnded() && !sending;
+    if (slider) slider.disabled = !allEnded();
+    choices.forEach(function (b) { b.disabled = !allEnded(); });
+    submitButton.disabled = !(open && answered());
+  }
+
+  videos.forEach(function (video, i) {
+    var label = video.dataset.label || "main";
+    ["play", "pause", "waiting", "stalled", "playing"].forEach(function (name) {
+      video.addEventListener(name, function () { note(name, label); });
+    });
+    video.addEventListener("timeupdate", function () {
+      if (!video.seeking && video.currentTime > furthest[i]) furthest[i] = video.currentTime;
+    });
+    video.addEventListener("seeking", function () {
+      // Seeking back is a replay; seeking past what has been watched is not allowed.
+      if (!ended[i] && video.currentTime > furthest[i] + 0.3) {
+        note("seek_blocked", label);
+        video.currentTime = furthest[i];
+      }
+    });
+    video.addEventListener("ended", function () {
+      note("ended", label);
+      furthest[i] = video.duration;
+      if (!ended[i]) {
+        ended[i] = true;
+        if (allEnded()) answerableAt = performance.now();
+      }
+      playButtons[i].disabled = false;
+      playButtons[i].textContent = playButtons[i].textContent.replace(/^Play/, "Replay");
+      refresh();
+    });
+    video.addEventListener("error", function () {
+      var code = video.error ? video.error.code : 0;
+      note("error", label, { code: code });
+      playButtons[i].disabled = false;
+      say("This video could not be loaded. Press \u201cVideo does not play\u201d to go on.");
+    });
+  });
+
+  function play(i) {
+    if (!videos[i] || sending) return;
+    videos.forEach(function (other, j) { if (j !== i && !other.paused) other.pause(); });
+    var video = videos[i];
+    if (video.ended || (ended[i] && video.currentTime >= video.duration - 0.05)) video.currentTime = 0;
+    playButtons[i].disabled = true;
+    var started = video.play();
+    if (started && started.catch) {
+      started.catch(function (err) {
+        note("play_rejected", video.dataset.label || "main", { name: err.name });
+        playButtons[i].disabled = false;
+        say("The video did not start. Press Play again, or \u201cVideo does not play\u201d.");
+      });
+    }
+  }
+  playButtons.forEach(function (b) {
+    b.addEventListener("click", function () { play(Number(b.dataset.play)); });
+  });
+
+  document.addEventListener("visibilitychange", function () {
+    note("visibility", null, { state: document.visibilityState });
+  });
+
+  function touch() {
+    if (!touched) {
+      touched = true;
+      slider.classList.remove("untouched");
+      note("slider_first_touch", null);
+    }
+    slider.setAttribute("aria-valuetext", Number(slider.value).toFixed(2));
+    refresh();
+  }
+  function nudge(delta, absolute) {
+    if (slider.disabled) return;
+    var value = touched ? Number(slider.value) : 2.5;
+    value = absolute !== undefined ? absolute : value + (touched ? delta : 0);
+    slider.value = Math.min(5, Math.max(0, value)).toFixed(2);
+    touch();
+  }
+  if (slider) {
+    slider.addEventListener("input", touch);
+    slider.addEventListener("pointerdown", function () { if (!slider.disabled) touch(); });
+  }
+
+  function choose(which) {
+    var button = choices.filter(function (b) { return b.dataset.side === which; })[0];
+    if (!button || button.disabled) return;
+    side = which;
+    choices.forEach(function (b) { b.setAttribute("aria-pressed", String(b === button)); });
+    note("choose", null, { side: which });
+    refresh();
+  }
+  choices.forEach(function (b) { b.addEventListener("click", function () { choose(b.dataset.side); }); });
+
+  document.addEventListener("keydown", function (e) {
+    if (e.ctrlKey || e.metaKey || e.altKey) return;
+    var onButton = e.target && e.target.tagName === "BUTTON";
+    var key = e.key;
+    var step = e.shiftKey ? 0.01 : 0.1;
+    if (slider) {
+      var moves = { ArrowLeft: -step, ArrowDown: -step, ArrowRight: step, ArrowUp: step, PageDown: -0.5, PageUp: 0.5 };
+      if (key in moves) { e.preventDefault(); nudge(moves[key]); return; }
+      if (key === "Home") { e.preventDefault(); nudge(0, 0); return; }
+      if (key === "End") { e.preventDefault(); nudge(0, 5); return; }
+      if ((key === " " || key === "p") && !onButton) { e.preventDefault(); play(0); return; }
+    } else {
+      if (key === "1") { play(0); return; }
+      if (key === "2") { play(1); return; }
+      if (key === "a" || key === "A" || key === "ArrowLeft") { e.preventDefault(); choose("left"); return; }
+      if (key === "b" || key === "B" || key === "ArrowRight") { e.preventDefault(); choose("right"); return; }
+      if (key === "n" || key === "N") { choose("none"); return; }
+    }
+    if (key === "Enter" && !onButton && !submitButton.disabled) { e.preventDefault(); submitButton.click(); }
+  });
+
+  function uuid4() {
+    if (window.crypto && crypto.randomUUID) return crypto.randomUUID();
+    var b = crypto.getRandomValues(new Uint8Array(16));
+    b[6] = (b[6] & 0x0f) | 0x40;
+    b[8] = (b[8] & 0x3f) | 0x80;
+    var h = Array.prototype.map.call(b, function (x) { return (x + 0x100).toString(16).slice(1); }).join("");
+    return h.slice(0, 8) + "-" + h.slice(8, 12) + "-" + h.slice(12, 16) + "-" + h.slice(16, 20) + "-" + h.slice(20);
+  }
+  // One key per trial, kept across reloads, so every retry of this answer is recognised as the same.
+  function attemptKey() {
+    var name = "vpl-key-" + data.trial;
+    var key = null;
+    try { key = sessionStorage.getItem(name); } catch (e) { key = null; }
+    if (!key) {
+      key = uuid4();
+      try { sessionStorage.setItem(name, key); } catch (e) { /* private mode: key lives for this page */ }
+    }
+    return key;
+  }
+  var key = attemptKey();
+
+  function sleep(ms) { return new Promise(function (resolve) { setTimeout(resolve, ms); }); }
+
+  function send(payload, attempt) {
+    return fetch(data.answer_url, {
+      method: "POST",
+      credentials: "same-origin",
+      headers: { "Content-Type": "application/json", "X-CSRFToken": csrf },
+      body: JSON.stringify(payload),
+    }).then(function (r) {
+      if (r.ok) { location.replace(data.home_url); return; }
+      if (r.status >= 500 || r.status === 429) throw new Error("server busy (" + r.status + ")");
+      return r.json().catch(function () { return {}; }).then(function (body) {
+        if (r.status === 409) { say("Loading the next page\u2026"); location.replace(data.home_url); return; }
+        sending = false;
+        say(body.error || "The answer was refused (" + r.status + ").");
+        refresh();
+      });
+    }).catch(function (err) {
+      if (attempt >= 7) {
+        sending = false;
+        say("Could not reach the server. Check your connection and press Submit again; nothing is lost.");
+        refresh();
+        return;
+      }
+      note("retry", null, { attempt: attempt + 1, reason: String(err && err.message) });
+      say("Connection problem, trying again\u2026");
+      return sleep(Math.min(8000, 500 * Math.pow(2, attempt))).then(function () { return send(payload, attempt + 1); });
+    });
+  }
+
+  function submit(failed) {
+    if (sending) return;
+    sending = true;
+    refresh();
+    playButtons.forEach(function (b) { b.disabled = true; });
+    videos.forEach(function (v) { v.pause(); });
+    note("submit", null);
+    var from = failed || answerableAt === null ? t0 : answerableAt;
+    var payload = {
+      key: key,
+      played_to_end: allEnded(),
+      playback_failed: failed,
+      response_time_ms: Math.round(performance.now() - from),
+      page_time_ms: now(),
+      log: log,
+    };
+    if (!failed) {
+      if (slider) payload.score = Number(slider.value);
+      else payload.side = side;
+    }
+    say("Saving\u2026");
+    send(payload, 0);
+  }
+
+  submitButton.addEventListener("click", function () { if (!submitButton.disabled) submit(false); });
+  document.getElementById("fail").addEventListener("click", function () { submit(true); });
+  refresh();
+})();

@@ -1,0 +1,141 @@
+"""The answer endpoint (rater_answer): stored once, idempotent, refused with clear 4xx errors."""
+import re
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+import requests
+from django.test import Client
+from django.urls import reverse
+
+from evalsite.studies.assignment import next_trial
+from evalsite.studies.models import Response
+
+from .factories import answer, enter, make_study, to_trials
+
+
+@pytest.fixture
+def rating_rater(client, small_set):
+    study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
+    _, rater = enter(client, study)
+    return to_trials(client, rater)
+
+
+def test_answer_is_stored_with_its_fields(client, rating_rater):
+    trial = next_trial(rating_rater)
+    key = uuid.uuid4()
+    r = answer(client, trial, key, score=3.14159, response_time_ms=987, log=[{"t": 1, "type": "play"}])
+    assert r.status_code == 201 and r.json()["ok"]
+    stored = Response.objects.get(trial=trial)
+    assert (stored.key, stored.score, stored.response_time_ms, stored.log) == (key, 3.14159, 987, [{"t": 1, "type": "play"}])
+    assert next_trial(rating_rater).index == trial.index + 1
+
+
+def test_repeated_submit_returns_the_stored_answer_and_stores_nothing_new(client, rating_rater):
+    trial = next_trial(rating_rater)
+    key = uuid.uuid4()
+    assert answer(client, trial, key, score=1.0).status_code == 201
+    again = answer(client, trial, key, score=4.0)  # a retry after a lost reply; the body may differ
+    assert again.status_code == 200 and again.json()["score"] == 1.0
+    assert Response.objects.filter(trial=trial).count() == 1
+
+
+def test_already_answered_trial_with_another_key_is_409(client, rating_rater):
+    trial = next_trial(rating_rater)
+    answer(client, trial, score=1.0)
+    r = answer(client, trial, score=2.0)
+    assert r.status_code == 409 and "already answered" in r.json()["error"]
+    assert Response.objects.get(trial=trial).score == 1.0
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"score": 5.01}, "score"), ({"score": -0.1}, "score"), ({"score": "3"}, "score"), ({"score": None}, "score"),
+    ({"score": True}, "score"), ({"key": "not-a-uuid"}, "key"), ({"played_to_end": False}, "played_to_end"),
+    ({"response_time_ms": -5}, "response_time_ms"), ({"log": "x"}, "log"), ({"playback_failed": "yes"}, "playback_failed"),
+])
+def test_bad_values_are_400_naming_the_field(client, rating_rater, body, field):
+    trial = next_trial(rating_rater)
+    r = answer(client, trial, **body)
+    assert r.status_code == 400 and r.json()["error"].startswith(field)
+    assert not Response.objects.filter(trial=trial).exists()
+
+
+def test_rater_cannot_answer_another_raters_trial(client, small_set):
+    study = make_study(small_set, practice=0)
+    _, a = enter(client, study, "A")
+    _, b = enter(client, study, "B")
+    a, b = to_trials(client, a), to_trials(client, b)
+    b_trial = next_trial(b)
+    url = reverse("rater_answer", args=[a.token, b_trial.pk])
+    r = client.post(url, {"key": str(uuid.uuid4()), "score": 1, "played_to_end": True}, content_type="application/json")
+    assert r.status_code == 404
+    assert not Response.objects.filter(trial=b_trial).exists()
+
+
+def test_trials_must_be_answered_in_order_and_only_while_doing_trials(client, small_set):
+    study = make_study(small_set, practice=0)
+    _, rater = enter(client, study)
+    first = rater.trials.order_by("index").first()
+    assert answer(client, first).status_code == 409  # still on the consent page
+    rater = to_trials(client, rater)
+    later = rater.trials.order_by("index")[3]
+    assert answer(client, later).status_code == 409
+    session_two = rater.trials.filter(session=2).first()
+    assert answer(client, session_two).status_code == 409
+
+
+def test_playback_failure_is_recorded_and_moves_on(client, rating_rater):
+    trial = next_trial(rating_rater)
+    r = answer(client, trial, score=None, played_to_end=False, playback_failed=True)
+    assert r.status_code == 201
+    stored = Response.objects.get(trial=trial)
+    assert stored.playback_failed and stored.score is None
+    assert next_trial(rating_rater).pk != trial.pk
+
+
+def test_preference_sides_and_optional_no_preference(client, small_set):
+    for allow, expected in ((False, 400), (True, 201)):
+        study = make_study(small_set, kind="preference", slug=f"pref-{allow}", practice=0, allow_no_preference=allow)
+        _, rater = enter(client, study, f"P{allow}")
+        rater = to_trials(client, rater)
+        assert answer(client, next_trial(rater), side="none").status_code == expected
+    assert answer(client, next_trial(rater), side="middle").status_code == 400
+
+
+def test_post_without_csrf_token_is_refused(small_set):
+    browser = Client(enforce_csrf_checks=True)
+    study = make_study(small_set, practice=0)
+    _, rater = enter(browser, study)
+    consent = browser.post(reverse("rater_consent", args=[rater.token]), {"agree": "yes"})
+    assert consent.status_code == 403
+    trial = rater.trials.order_by("index").first()
+    r = browser.post(reverse("rater_answer", args=[rater.token, trial.pk]), {"key": str(uuid.uuid4())},
+                     content_type="application/json")
+    assert r.status_code == 403
+
+
+@pytest.mark.django_db(transaction=True)
+def test_concurrent_submissions_over_http_store_exactly_one_answer(live_server, small_set):
+    study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
+    session = requests.Session()
+    page = session.get(f"{live_server.url}{reverse('study_entry', args=[study.code])}?PROLIFIC_PID=C1").text
+    token = re.search(r'name="csrfmiddlewaretoken" value="([^"]+)"', page).group(1)
+    rater = study.raters.get()
+    for step in ("rater_consent", "rater_start"):
+        session.post(live_server.url + reverse(step, args=[rater.token]), {"csrfmiddlewaretoken": token, "agree": "yes"})
+    trials = list(rater.trials.order_by("index")[:2])
+
+    def post(trial, key, score):
+        url = live_server.url + reverse("rater_answer", args=[rater.token, trial.pk])
+        body = {"key": key, "score": score, "played_to_end": True}
+        return session.post(url, json=body, headers={"X-CSRFToken": session.cookies["csrftoken"]}).status_code
+
+    same_key = str(uuid.uuid4())
+    with ThreadPoolExecutor(8) as pool:
+        codes = list(pool.map(lambda i: post(trials[0], same_key, 1.0), range(8)))
+    assert sorted(codes) == [200] * 7 + [201]
+    with ThreadPoolExecutor(8) as pool:
+        codes = list(pool.map(lambda i: post(trials[1], str(uuid.uuid4()), i / 2), range(8)))
+    assert sorted(codes) == [201] + [409] * 7
+    assert Response.objects.filter(trial__in=trials).count() == 2
+    assert Response.objects.get(trial=trials[0]).key == uuid.UUID(same_key)

@@ -1,0 +1,94 @@
+"""The study link (evalsite.studies.rater_views.study_entry): admission, resume, invites, limits."""
+from datetime import timedelta
+
+from django.urls import reverse
+from django.utils import timezone
+
+from evalsite.studies.models import Invite, Rater, Trial
+
+from .factories import enter, make_study
+
+
+def test_link_with_prolific_params_admits_rater_with_whole_trial_list(client, small_set):
+    study = make_study(small_set)
+    response, rater = enter(client, study, "PID1", STUDY_ID="S1", SESSION_ID="X1")
+    assert response.status_code == 302 and response["Location"] == reverse("rater_home", args=[rater.token])
+    assert (rater.platform_study_id, rater.platform_session_id, rater.index) == ("S1", "X1", 0)
+    # All 34 stimuli + 1 practice + 1 instructed per session + 1 repeat, written at start.
+    assert Trial.objects.filter(rater=rater).count() == 34 + 1 + 2 + 1
+    assert len(rater.design_hash) == 64
+
+
+def test_same_person_resumes_and_never_gets_a_second_trial_set(client, small_set):
+    study = make_study(small_set)
+    _, first = enter(client, study, "PID1")
+    trials = list(Trial.objects.filter(rater=first).values_list("pk", flat=True))
+    _, again = enter(client, study, "PID1")
+    assert again.pk == first.pk
+    assert list(Trial.objects.filter(rater=first).values_list("pk", flat=True)) == trials
+    assert Rater.objects.filter(study=study).count() == 1
+    _, other = enter(client, study, "PID2")
+    assert other.index == 1
+
+
+def test_invite_token_admits_once_and_unknown_invite_is_refused(client, small_set):
+    study = make_study(small_set)
+    invite = Invite.objects.create(study=study)
+    url = reverse("study_entry", args=[study.code])
+    first = client.get(url, {"invite": invite.token})
+    second = client.get(url, {"invite": invite.token})
+    assert first["Location"] == second["Location"]
+    assert Rater.objects.get(study=study).external_id == f"invite:{invite.token}"
+    assert client.get(url, {"invite": "nope"}).status_code == 400
+
+
+def test_link_needs_an_id_unless_open(client, small_set):
+    closed = make_study(small_set)
+    response = client.get(reverse("study_entry", args=[closed.code]))
+    assert response.status_code == 400 and b"PROLIFIC_PID" in response.content
+    opened = make_study(small_set, slug="open", open_entry=True)
+    first = client.get(reverse("study_entry", args=[opened.code]))
+    again = client.get(reverse("study_entry", args=[opened.code]))
+    assert first.status_code == 302 and first["Location"] == again["Location"]  # same browser resumes
+
+
+def test_bad_params_and_unknown_study_answer_4xx(client, small_set):
+    study = make_study(small_set)
+    assert client.get(reverse("study_entry", args=[study.code]), {"PROLIFIC_PID": "<script>"}).status_code == 400
+    assert client.get(reverse("study_entry", args=[study.code]), {"PROLIFIC_PID": "x" * 200}).status_code == 400
+    assert client.get(reverse("study_entry", args=["nosuchstudy"])).status_code == 404
+    study.active = False
+    study.save()
+    assert enter(client, study, "P")[0].status_code == 404
+
+
+def test_rate_limit_per_address(client, small_set, settings):
+    settings.VPL_ENTRY_RATE_PER_MINUTE = 3
+    study = make_study(small_set)
+    codes = [enter(client, study, f"P{i}")[0].status_code for i in range(5)]
+    assert codes == [302, 302, 302, 429, 429]
+    other = client.get(reverse("study_entry", args=[study.code]), {"PROLIFIC_PID": "Q"}, REMOTE_ADDR="10.0.0.9")
+    assert other.status_code == 302
+
+
+def test_quota_full_then_abandoned_rater_frees_the_slot(client, small_set):
+    study = make_study(small_set, quota=1, abandon_minutes=30)
+    _, first = enter(client, study, "A")
+    refused, nobody = enter(client, study, "B")
+    assert refused.status_code == 403 and nobody is None
+    Rater.objects.filter(pk=first.pk).update(last_seen=timezone.now() - timedelta(minutes=31))
+    admitted, second = enter(client, study, "B")
+    assert admitted.status_code == 302 and second.index == 1
+    first.refresh_from_db()
+    assert first.released
+    # The abandoned rater comes back while the slot is taken: refused, trial list kept.
+    assert enter(client, study, "A")[0].status_code == 403
+    assert Trial.objects.filter(rater=first).exists()
+
+
+def test_quota_subset_assignment_fills_stimuli_evenly(client, small_set):
+    study = make_study(small_set, stimuli_per_rater=17, instructed_per_session=0, repeats=0, practice=0)
+    for pid in ("A", "B"):
+        enter(client, study, pid)
+    shown = Trial.objects.filter(rater__study=study).values_list("stimulus_id", flat=True)
+    assert len(shown) == 34 and len(set(shown)) == 34  # two raters cover the 34 stimuli once each

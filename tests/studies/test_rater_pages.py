@@ -1,0 +1,83 @@
+"""The rater's pages (rater_home, consent, start, continue): the flow from consent to completion code."""
+from datetime import timedelta
+
+from django.urls import reverse
+from django.utils import timezone
+
+from evalsite.studies.assignment import next_trial
+from evalsite.studies.models import BREAK, DONE, TRIALS, Rater
+
+from .factories import answer, enter, make_study, to_trials
+
+
+def home(client, rater):
+    return client.get(reverse("rater_home", args=[rater.token])).content.decode()
+
+
+def test_consent_then_instructions_then_practice_trial(client, small_set):
+    study = make_study(small_set)
+    _, rater = enter(client, study)
+    assert "Consent to take part" in home(client, rater)
+    refused = client.post(reverse("rater_consent", args=[rater.token]), {})
+    assert refused.status_code == 400
+    client.post(reverse("rater_consent", args=[rater.token]), {"agree": "yes"})
+    assert "Instructions" in home(client, rater)
+    client.post(reverse("rater_start", args=[rater.token]))
+    page = home(client, rater)
+    trial = next_trial(Rater.objects.get(pk=rater.pk))
+    assert trial.session == 0 and "Practice" in page
+    assert reverse("stimulus_media", args=[trial.stimulus_id]) in page
+    assert 'id="score" class="untouched"' in page and "less natural" in page and "more natural" in page
+
+
+def test_sessions_break_minimum_wait_and_completion(client, small_set):
+    study = make_study(small_set, min_break_minutes=10, practice=1)
+    _, rater = enter(client, study)
+    rater = to_trials(client, rater)
+    while (trial := next_trial(rater)) is not None:
+        assert answer(client, trial, score=5.0 if trial.instructed_score == 5.0 else 0.0).status_code == 201
+        rater.refresh_from_db()
+    assert rater.state == BREAK and rater.session == 1
+    page = home(client, rater)
+    assert "Time for a break" in page and "opens in about 10 minutes" in page
+    client.post(reverse("rater_continue", args=[rater.token]))
+    rater.refresh_from_db()
+    assert rater.state == BREAK  # too early: still on the break
+    Rater.objects.filter(pk=rater.pk).update(break_started_at=timezone.now() - timedelta(minutes=11))
+    assert 'id="continue"' in home(client, rater)
+    client.post(reverse("rater_continue", args=[rater.token]))
+    rater.refresh_from_db()
+    assert (rater.state, rater.session) == (TRIALS, 2)
+    assert "Part 2" in home(client, rater)
+    while (trial := next_trial(rater)) is not None:
+        answer(client, trial, score=5.0 if trial.instructed_score == 5.0 else 0.0)
+        rater.refresh_from_db()
+    assert rater.state == DONE
+    assert study.completion_code in home(client, rater)
+
+
+def test_progress_bar_counts_answered_trials(client, small_set):
+    study = make_study(small_set, practice=0)
+    _, rater = enter(client, study)
+    rater = to_trials(client, rater)
+    total = rater.trials.count()
+    answer(client, next_trial(rater), score=5.0 if next_trial(rater).instructed_score == 5.0 else 0.0)
+    assert f"1 of {total} done" in home(client, rater)
+
+
+def test_too_many_failed_checks_end_the_study(client, small_set):
+    study = make_study(small_set, practice=0, instructed_per_session=3, end_on_attention_failures=2)
+    _, rater = enter(client, study)
+    rater = to_trials(client, rater)
+    while (trial := next_trial(rater)) is not None and rater.state == TRIALS:
+        wrong = {0.0: 5.0, 5.0: 0.0}.get(trial.instructed_score, 2.5)
+        answer(client, trial, score=wrong)
+        rater.refresh_from_db()
+    assert rater.state == "ended"
+    assert rater.trials.filter(response__attention_passed=False).count() == 2
+    assert "The study has ended" in home(client, rater)
+
+
+def test_unknown_rater_token_is_404(client, db):
+    assert client.get(reverse("rater_home", args=["nope"])).status_code == 404
+    assert client.post(reverse("rater_start", args=["nope"])).status_code == 404
