@@ -1,6 +1,63 @@
-"""`python -m synthesis corpus ...` subcommands."""
+"""`python -m synthesis corpus ...` subcommands: synthesize, calibrate."""
+from pathlib import Path
 
 
 def register(subparsers):
     parser = subparsers.add_parser("corpus", help="corpus commands")
-    parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    syn = sub.add_parser("synthesize", help="write a synthetic corpus in the IEMOCAP layout (labelled synthetic)")
+    syn.add_argument("--out", required=True, type=Path, help="output folder (created; resumes an interrupted run)")
+    syn.add_argument("--seed", required=True, type=int)
+    syn.add_argument("--speakers", type=int, default=10, help="even, 2..10 (one female and one male per session)")
+    syn.add_argument("--utterances-per-speaker", type=int, default=418)
+    syn.add_argument("--sample-rate", type=int, default=16000)
+    syn.add_argument("--jobs", type=int, default=1)
+    syn.add_argument("--dask", help="Dask scheduler address, e.g. tcp://host:8786")
+    syn.set_defaults(func=_synthesize)
+
+    cal = sub.add_parser("calibrate", help="print Table I's Original row on a corpus beside IEMOCAP's")
+    cal.add_argument("--corpus", required=True, type=Path)
+    cal.add_argument("--markdown", type=Path, help="also write the table and its provenance to this file")
+    cal.add_argument("--jobs", type=int, default=1)
+    cal.add_argument("--dask", help="Dask scheduler address")
+    cal.set_defaults(func=_calibrate)
+
+
+def _synthesize(args):
+    from .synthetic import synthesize
+
+    root = synthesize(args.out, seed=args.seed, speakers=args.speakers,
+                      utterances_per_speaker=args.utterances_per_speaker, sample_rate=args.sample_rate,
+                      jobs=args.jobs, dask=args.dask)
+    from . import open_corpus
+
+    corpus = open_corpus(root)
+    print(f"{corpus.label}: {len(corpus.speakers())} speakers, {len(corpus.utterances())} utterances with "
+          f"motion, {len(corpus.utterances(with_motion=False))} in all, at {root}")
+
+
+def _calibrate(args):
+    from . import open_corpus
+    from .calibration import format_table, original_row, per_speaker_table
+
+    corpus = open_corpus(args.corpus)
+    row = original_row(corpus, jobs=args.jobs, dask=args.dask)
+    n = row["head_eyebrow"][2]
+    print(f"Table I, Original row: {corpus.label} ({len(corpus.speakers())} speakers, {n} utterances) "
+          "vs IEMOCAP as reported in the paper")
+    print(format_table(row, corpus.label))
+    if args.markdown:
+        meta = corpus.metadata
+        args.markdown.write_text(
+            "# Calibration: Table I, Original row\n\n"
+            f"Computed by `python -m synthesis corpus calibrate --corpus DIR --markdown {args.markdown}` on "
+            f"**{corpus.label}** (synthetic: {meta.get('synthetic')}, seed {meta.get('seed')}, "
+            f"{len(corpus.speakers())} speakers, {n} utterances with motion). The right-hand column is "
+            "IEMOCAP as reported by Mariooryad & Busso (2012), Table I; it is a target, not a number "
+            "computed here.\n\n"
+            "First canonical correlation per utterance (features from `synthesis.features`), mean (std) "
+            "per speaker, averaged over speakers.\n\n"
+            + format_table(row, corpus.label, markdown=True)
+            + "\n\nPer speaker (means):\n\n" + per_speaker_table(row) + "\n")
+        print(f"wrote {args.markdown}")
