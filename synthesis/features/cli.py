@@ -1,6 +1,45 @@
-"""`python -m synthesis features ...` subcommands."""
+"""`python -m synthesis features ...` subcommands: build (the cache, in parallel) and summary."""
+import sys
+from pathlib import Path
 
 
 def register(subparsers):
     parser = subparsers.add_parser("features", help="features commands")
-    parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    build = sub.add_parser("build", help="extract and cache the streams of every utterance with motion")
+    build.add_argument("--corpus", required=True, type=Path)
+    build.add_argument("--cache", type=Path, help="cache folder (default <VAR>/cache, VAR from VPL_VAR)")
+    build.add_argument("--jobs", type=int, default=1)
+    build.add_argument("--dask", help="Dask scheduler address, e.g. tcp://host:8786")
+    build.set_defaults(func=_build)
+
+    summary = sub.add_parser("summary", help="utterances, frames and per-stream means of the cached features")
+    summary.add_argument("--corpus", required=True, type=Path)
+    summary.add_argument("--cache", type=Path, help="cache folder (default <VAR>/cache)")
+    summary.set_defaults(func=_summary)
+
+
+def _build(args):
+    from ..corpus import open_corpus
+    from ..parallel import run_tasks
+    from .cache import build_one, corpus_cache_dir
+
+    corpus = open_corpus(args.corpus)
+    cache_dir = args.cache
+    tasks = [(str(corpus.root), u.id, str(cache_dir) if cache_dir else None) for u in corpus.utterances()]
+    results = run_tasks(build_one, tasks, jobs=args.jobs, dask=args.dask, desc=f"features ({corpus.label})")
+    counts = {status: sum(r[1] == status for r in results) for status in ("built", "cached", "skipped", "failed")}
+    print(f"{corpus.label}: {len(results)} utterances, {counts['built']} built, {counts['cached']} already cached, "
+          f"{counts['skipped']} skipped, {counts['failed']} failed; cache {corpus_cache_dir(corpus, cache_dir)}")
+    for utt_id, status, _, message in results:
+        if status in ("skipped", "failed"):
+            print(f"  {status}: {utt_id}: {message}", file=sys.stderr)
+    return 1 if counts["failed"] else 0
+
+
+def _summary(args):
+    from ..corpus import open_corpus
+    from .summary import summarize
+
+    print(summarize(open_corpus(args.corpus), args.cache))

@@ -1,0 +1,111 @@
+"""Per-utterance feature cache: one npz per utterance, keyed by source checksums and FEATURE_VERSION.
+
+The key is a SHA-256 over the feature version, the pitch ranges, and the contents of every file the
+streams depend on: the utterance's wav and three MOCAP files, and the MOCAP_rotated files its
+speaker's neutral face is taken from. A stored entry whose key differs is recomputed, so editing a
+source file or bumping FEATURE_VERSION invalidates exactly what it should. Entries are written to a
+temporary file and renamed, so an interrupted build leaves only whole entries and resumes.
+"""
+import hashlib
+import json
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ..corpus import CorpusFormatError, open_corpus
+from ..streams import Streams
+from .extract import extract_streams
+from .gaps import MotionGapError
+from .neutral import neutral_sources
+from .prosody import PITCH_RANGES, ProsodyError
+
+FEATURE_VERSION = 1
+_ARRAYS = ("speech", "head", "eyebrow", "faps", "mask")
+_OPEN = {}
+
+
+def default_cache_dir():
+    """``<VAR>/cache``, VAR from the VPL_VAR environment variable (default ``var``)."""
+    return Path(os.environ.get("VPL_VAR", "var")) / "cache"
+
+
+def corpus_cache_dir(corpus, cache_dir=None):
+    """The folder holding this corpus's entries: one per corpus id and root, so corpora never collide."""
+    base = Path(cache_dir) if cache_dir else default_cache_dir()
+    slug = re.sub(r"[^A-Za-z0-9_.-]+", "-", str(corpus.metadata["corpus_id"]))
+    root_hash = hashlib.sha256(str(corpus.root.resolve()).encode()).hexdigest()[:8]
+    return base / f"{slug}-{root_hash}"
+
+
+def file_digest(path):
+    sha = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            sha.update(block)
+    return sha.hexdigest()
+
+
+def cache_key(corpus, utt):
+    sources = list(corpus.source_files(utt))
+    sources += [corpus.motion_path(u, "MOCAP_rotated") for u in neutral_sources(corpus, utt.speaker)]
+    record = {
+        "version": FEATURE_VERSION,
+        "utterance": utt.id,
+        "pitch_ranges": PITCH_RANGES,
+        "length_tolerance_s": corpus.length_tolerance_s,
+        "sources": [[str(Path(p).relative_to(corpus.root)), file_digest(p)] for p in sources],
+    }
+    return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
+
+
+def _read(path, key):
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if str(data["key"]) != key:
+                return None
+            return Streams(str(data["utterance_id"]), *(data[name] for name in _ARRAYS), fps=int(data["fps"]))
+    except (OSError, KeyError, ValueError):
+        return None     # unreadable or from an older layout: recompute
+
+
+def _write(path, key, streams):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as fh:
+        np.savez(fh, key=key, utterance_id=streams.utterance_id, fps=streams.fps,
+                 **{name: getattr(streams, name) for name in _ARRAYS})
+    os.replace(tmp, path)
+
+
+def load_or_build(corpus, utt, cache_dir=None):
+    """``(streams, hit)``: the cached streams when the key matches, else freshly extracted and stored."""
+    utt = corpus.utterance(utt) if isinstance(utt, str) else utt
+    path = corpus_cache_dir(corpus, cache_dir) / f"{utt.id}.npz"
+    key = cache_key(corpus, utt)
+    if path.exists():
+        streams = _read(path, key)
+        if streams is not None:
+            return streams, True
+    streams = extract_streams(corpus, utt)
+    _write(path, key, streams)
+    return streams, False
+
+
+def load_streams(corpus, utt, cache_dir=None):
+    """Streams for ``utt`` through the cache (default ``<VAR>/cache``)."""
+    return load_or_build(corpus, utt, cache_dir)[0]
+
+
+def build_one(root, utt_id, cache_dir):
+    """Worker for ``features build``: returns ``(utt_id, status, frames, message)``; status built/cached/skipped/failed."""
+    if root not in _OPEN:
+        _OPEN[root] = open_corpus(root)
+    try:
+        streams, hit = load_or_build(_OPEN[root], utt_id, cache_dir)
+    except (MotionGapError, ProsodyError) as exc:
+        return utt_id, "skipped", 0, str(exc)
+    except CorpusFormatError as exc:
+        return utt_id, "failed", 0, str(exc)
+    return utt_id, "cached" if hit else "built", len(streams), ""

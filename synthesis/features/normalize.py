@@ -1,0 +1,83 @@
+"""Speaker normalisation for cross-speaker work: neutral-reference mean/std matching.
+
+Following the paper's Section VI-B2 (after Busso et al.'s neutral-reference normalisation), the
+statistics of each speaker's *neutral* utterances should match across speakers. Per speaker and
+per feature (each column of speech, head and eyebrow), the mean and standard deviation over the
+frames of that speaker's neutral utterances are estimated; every utterance of the speaker is then
+mapped linearly ``x' = (x - mean_s) / std_s * std_ref + mean_ref``, so the speaker's neutral
+frames get the reference statistics. The reference is either standard (mean 0, std 1) or the
+average of several speakers' neutral statistics (``reference_from``), which keeps physical units.
+"""
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..streams import EYEBROW_FAPS
+from .faps import AU, HEAD_FAPS
+
+STREAMS = ("speech", "head", "eyebrow")
+_MIN_STD = 1e-9
+
+
+@dataclass
+class NeutralStats:
+    """Per-stream (mean, std) arrays: ``stats[stream] = (mean (D,), std (D,))``."""
+
+    stats: dict
+
+
+@dataclass
+class Normalizer:
+    """Maps one speaker's neutral statistics onto a reference."""
+
+    speaker: NeutralStats
+    reference: NeutralStats
+
+    def apply(self, streams):
+        return apply(self, streams)
+
+
+def neutral_stats(neutral_streams):
+    """Mean and std per feature over all frames of ``neutral_streams`` (a list of Streams)."""
+    if not neutral_streams:
+        raise ValueError("speaker normalisation needs at least one neutral utterance")
+    stats = {}
+    for name in STREAMS:
+        frames = np.concatenate([getattr(s, name) for s in neutral_streams], axis=0)
+        stats[name] = (frames.mean(axis=0), np.maximum(frames.std(axis=0), _MIN_STD))
+    return NeutralStats(stats)
+
+
+def standard_reference(example):
+    """Mean 0, std 1 for every feature, shaped like ``example`` (a NeutralStats)."""
+    return NeutralStats({k: (np.zeros_like(m), np.ones_like(s)) for k, (m, s) in example.stats.items()})
+
+
+def reference_from(speaker_stats):
+    """The average of several speakers' NeutralStats (means averaged, stds averaged)."""
+    return NeutralStats({name: (np.mean([s.stats[name][0] for s in speaker_stats], axis=0),
+                                np.mean([s.stats[name][1] for s in speaker_stats], axis=0))
+                         for name in STREAMS})
+
+
+def fit_normalizer(neutral_streams, reference=None):
+    """A Normalizer for the speaker whose neutral utterances are ``neutral_streams``.
+
+    ``reference`` is a NeutralStats (e.g. from ``reference_from``); None means mean 0, std 1.
+    """
+    speaker = neutral_stats(neutral_streams)
+    return Normalizer(speaker, reference or standard_reference(speaker))
+
+
+def apply(normalizer, streams):
+    """Normalised copy of ``streams``; the FAP columns of the eyebrow and head are rewritten to match."""
+    out = {}
+    for name in STREAMS:
+        mean, std = normalizer.speaker.stats[name]
+        ref_mean, ref_std = normalizer.reference.stats[name]
+        out[name] = (getattr(streams, name) - mean) / std * ref_std + ref_mean
+    faps = streams.faps.copy()
+    faps[:, EYEBROW_FAPS[0] - 1:EYEBROW_FAPS[-1]] = out["eyebrow"]
+    for number, column in HEAD_FAPS.items():
+        faps[:, number - 1] = out["head"][:, column] / AU
+    return replace(streams, faps=faps, **out)
