@@ -58,18 +58,10 @@ FAP_TABLE = (
     (40, "puff_r_cheek", "cheek_r", "left", -1, "ES", False),
     (41, "lift_l_cheek", "cheek_l", "up", 1, "ENS", False),
     (42, "lift_r_cheek", "cheek_r", "up", 1, "ENS", False),
-    # The IEMOCAP lip markers sit on the outer lip contour: the outer-lip FAPs use them directly.
-    (51, "lower_t_midlip_o", "upper_mid", "up", -1, "MNS", False),
-    (52, "raise_b_midlip_o", "lower_mid", "up", 1, "MNS", False),
-    (53, "stretch_l_cornerlip_o", "corner_l", "left", 1, "MW", False),
-    (54, "stretch_r_cornerlip_o", "corner_r", "left", -1, "MW", False),
-    (55, "lower_t_lip_lm_o", "upper_l", "up", -1, "MNS", False),
-    (56, "lower_t_lip_rm_o", "upper_r", "up", -1, "MNS", False),
-    (57, "raise_b_lip_lm_o", "lower_l", "up", 1, "MNS", False),
-    (58, "raise_b_lip_rm_o", "lower_r", "up", 1, "MNS", False),
-    (59, "raise_l_cornerlip_o", "corner_l", "up", 1, "MNS", False),
-    (60, "raise_r_cornerlip_o", "corner_r", "up", 1, "MNS", False),
 )
+# The IEMOCAP lip markers sit on the outer lip contour, so the outer-lip FAPs 51-60 repeat the
+# inner-lip FAPs 4-13 from the same markers.
+FAP_TABLE += tuple((number + 47, name + "_o", *rest) for number, name, *rest in FAP_TABLE if 4 <= number <= 13)
 HEAD_FAPS = {48: 0, 49: 2, 50: 1}           # FAP number -> column of head (pitch, roll, yaw)
 PRODUCED_FAPS = tuple(sorted([row[0] for row in FAP_TABLE] + list(HEAD_FAPS)))
 

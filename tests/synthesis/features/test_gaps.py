@@ -39,19 +39,15 @@ def first_utterance(root):
     return corpus, corpus.utterances()[0]
 
 
-def test_long_gap_in_an_eyebrow_marker_is_a_motion_gap_error(corpus_copy):
+@pytest.mark.parametrize("folder, marker, frames, needed", [
+    ("MOCAP_rotated", "LBRO2", (20, 120), "eyebrow stream"),
+    ("MOCAP_hand", "MNOSE", (0, 90), "head pose"),
+])
+def test_long_gap_in_a_needed_marker_is_a_motion_gap_error(corpus_copy, folder, marker, frames, needed):
     corpus, utt = first_utterance(corpus_copy)
-    path = corpus.motion_path(utt, "MOCAP_rotated")
-    blank_marker(path, "LBRO2", 20, 120)
-    with pytest.raises(MotionGapError, match=re.escape(f"{path}: marker LBRO2 (needed for the eyebrow stream)")):
-        extract_streams(open_corpus(corpus_copy), utt.id)
-
-
-def test_long_gap_in_a_raw_nose_marker_is_a_motion_gap_error(corpus_copy):
-    corpus, utt = first_utterance(corpus_copy)
-    path = corpus.motion_path(utt, "MOCAP_hand")
-    blank_marker(path, "MNOSE", 0, 90)
-    with pytest.raises(MotionGapError, match=re.escape(f"{path}: marker MNOSE (needed for the head pose)")):
+    path = corpus.motion_path(utt, folder)
+    blank_marker(path, marker, *frames)
+    with pytest.raises(MotionGapError, match=re.escape(f"{path}: marker {marker} (needed for the {needed})")):
         extract_streams(open_corpus(corpus_copy), utt.id)
 
 
