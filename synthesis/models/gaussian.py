@@ -29,6 +29,10 @@ class GaussianBlock:
         self.means = np.zeros((self.n_components, d))
         self.covars = np.tile(np.eye(d), (self.n_components, 1, 1))
         self._upper = np.triu_indices(d)
+        self._cache = None
+        if self.state_map is not None:
+            self._onehot = np.zeros((len(self.state_map), self.n_components))
+            self._onehot[np.arange(len(self.state_map)), self.state_map] = 1.0
 
     @property
     def dim(self):
@@ -44,18 +48,24 @@ class GaussianBlock:
         a, b = self._upper
         return np.concatenate([z, z[:, a] * z[:, b]], axis=1)
 
+    def _weights(self):
+        """(weights (K, p), const (K,)) with log N = phi @ weights.T + const; cached per parameter arrays
+        (parameters are always replaced, never edited in place, so identity tells when to recompute)."""
+        if self._cache is None or self._cache[0] is not self.means or self._cache[1] is not self.covars:
+            chol = np.linalg.cholesky(self.covars)
+            inv_chol = np.linalg.inv(chol)
+            precision = np.einsum("kji,kjl->kil", inv_chol, inv_chol)
+            a, b = self._upper
+            quad = -0.5 * precision[:, a, b] * np.where(a == b, 1.0, 2.0)
+            lin = np.einsum("kij,kj->ki", precision, self.means)
+            log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+            const = -0.5 * (np.einsum("ki,ki->k", lin, self.means) + log_det + self.dim * LOG_2PI)
+            self._cache = (self.means, self.covars, np.concatenate([lin, quad], axis=1), const)
+        return self._cache[2], self._cache[3]
+
     def log_density(self, phi):
         """log N(z_t | mu_k, Sigma_k) for every frame and component, (N, K)."""
-        d = self.dim
-        chol = np.linalg.cholesky(self.covars)
-        inv_chol = np.linalg.inv(chol)
-        precision = np.einsum("kji,kjl->kil", inv_chol, inv_chol)
-        a, b = self._upper
-        quad = -0.5 * precision[:, a, b] * np.where(a == b, 1.0, 2.0)
-        lin = np.einsum("kij,kj->ki", precision, self.means)
-        log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
-        const = -0.5 * (np.einsum("ki,ki->k", lin, self.means) + log_det + d * LOG_2PI)
-        weights = np.concatenate([lin, quad], axis=1)
+        weights, const = self._weights()
         return phi @ weights.T + const
 
     def state_log_density(self, phi):
@@ -65,11 +75,7 @@ class GaussianBlock:
 
     def component_responsibilities(self, gamma):
         """Sum the state posteriors gamma (N, n_states) onto this block's components, (N, K)."""
-        if self.state_map is None:
-            return gamma
-        onehot = np.zeros((gamma.shape[1], self.n_components))
-        onehot[np.arange(gamma.shape[1]), self.state_map] = 1.0
-        return gamma @ onehot
+        return gamma if self.state_map is None else gamma @ self._onehot
 
     def m_step(self, resp, phi, floor):
         """Eqs 13-14 from responsibilities (N, K); ``floor`` is added to every covariance's diagonal."""

@@ -257,7 +257,12 @@ class DBN(Stored):
     # --- synthesis -----------------------------------------------------------------------------------
     def speech_blocks(self):
         """The blocks' marginals on the speech columns (O^P, Eq 9): head and eyebrow integrated out."""
-        return [block.marginal(SPEECH) for block in self.blocks if np.isin(block.columns, SPEECH).any()]
+        key = [(block.means, block.covars) for block in self.blocks]
+        cached = getattr(self, "_speech_cache", None)
+        if cached is None or any(a is not b or c is not d for (a, c), (b, d) in zip(cached[0], key)):
+            marginals = [block.marginal(SPEECH) for block in self.blocks if np.isin(block.columns, SPEECH).any()]
+            self._speech_cache = (key, marginals)
+        return self._speech_cache[1]
 
     def speech_posteriors(self, speech, causal=False, hard=False):
         """State posteriors (T, n_states) given speech only: smoothed gamma, filtered alpha (causal), or

@@ -12,11 +12,12 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def _scaled_observations(log_obs, a, b, obs):
-    """Write exp(log_obs - rowmax) for frames a..b-1 into obs; return the sum of the row maxima."""
+def scaled_observations(log_obs):
+    """(exp(log_obs - rowmax) (N, K), the sum of the row maxima)."""
+    N, K = log_obs.shape
+    obs = np.empty((N, K))
     shift = 0.0
-    K = log_obs.shape[1]
-    for t in range(a, b):
+    for t in range(N):
         m = log_obs[t, 0]
         for k in range(1, K):
             if log_obs[t, k] > m:
@@ -24,38 +25,50 @@ def _scaled_observations(log_obs, a, b, obs):
         shift += m
         for k in range(K):
             obs[t, k] = np.exp(log_obs[t, k] - m)
-    return shift
+    return obs, shift
 
 
-@njit(cache=True, nogil=True)
-def _normalise(row):
-    c = row.sum()
-    row /= c
+@njit(cache=True, nogil=True, inline="always")
+def _normalise(table, t):
+    """Scale row t of table to sum to one; return the old sum. (Index, not a row view: views cost per frame.)"""
+    c = 0.0
+    for k in range(table.shape[1]):
+        c += table[t, k]
+    inv = 1.0 / c
+    for k in range(table.shape[1]):
+        table[t, k] *= inv
     return c
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _clear(table, t):
+    for k in range(table.shape[1]):
+        table[t, k] = 0.0
 
 
 @njit(cache=True, nogil=True)
 def chain_forward(log_obs, starts, startprob, transmat):
     """Filtered alpha_t(i) = P(H_t = i | y_1:t) (Eqs 4, 6). Returns (loglik, alpha (N, K), obs, scale (N,))."""
-    N, K = log_obs.shape
-    obs = np.empty((N, K))
+    obs, loglik = scaled_observations(log_obs)
+    N, K = obs.shape
     alpha = np.empty((N, K))
     scale = np.empty(N)
-    loglik = 0.0
     for s in range(len(starts) - 1):
         a, b = starts[s], starts[s + 1]
-        loglik += _scaled_observations(log_obs, a, b, obs)
         for k in range(K):
             alpha[a, k] = startprob[k] * obs[a, k]
-        scale[a] = _normalise(alpha[a])
+        scale[a] = _normalise(alpha, a)
         loglik += np.log(scale[a])
         for t in range(a + 1, b):
+            # row-wise accumulation keeps the innermost loop contiguous (vectorised)
+            _clear(alpha, t)
+            for i in range(K):
+                ai = alpha[t - 1, i]
+                for j in range(K):
+                    alpha[t, j] += ai * transmat[i, j]
             for j in range(K):
-                acc = 0.0
-                for i in range(K):
-                    acc += alpha[t - 1, i] * transmat[i, j]
-                alpha[t, j] = acc * obs[t, j]
-            scale[t] = _normalise(alpha[t])
+                alpha[t, j] *= obs[t, j]
+            scale[t] = _normalise(alpha, t)
             loglik += np.log(scale[t])
     return loglik, alpha, obs, scale
 
@@ -72,17 +85,19 @@ def chain_forward_backward(log_obs, starts, startprob, transmat, want_stats):
     xi = np.zeros((K, K))
     first = np.zeros(K)
     nxt = np.empty(K)
+    transmat_t = np.ascontiguousarray(transmat.T)
     for s in range(len(starts) - 1):
         a, b = starts[s], starts[s + 1]
-        gamma[b - 1, :] = 1.0
+        for k in range(K):
+            gamma[b - 1, k] = 1.0
         for t in range(b - 2, a - 1, -1):
             for j in range(K):
                 nxt[j] = obs[t + 1, j] * gamma[t + 1, j] / scale[t + 1]
-            for i in range(K):
-                acc = 0.0
-                for j in range(K):
-                    acc += transmat[i, j] * nxt[j]
-                gamma[t, i] = acc
+            _clear(gamma, t)
+            for j in range(K):
+                nj = nxt[j]
+                for i in range(K):
+                    gamma[t, i] += transmat_t[j, i] * nj
             if want_stats:
                 for i in range(K):
                     ai = alpha[t, i]
@@ -90,10 +105,10 @@ def chain_forward_backward(log_obs, starts, startprob, transmat, want_stats):
                         xi[i, j] += ai * nxt[j]
             for j in range(K):
                 gamma[t + 1, j] *= alpha[t + 1, j]
-            _normalise(gamma[t + 1])
+            _normalise(gamma, t + 1)
         for j in range(K):
             gamma[a, j] *= alpha[a, j]
-        _normalise(gamma[a])
+        _normalise(gamma, a)
         for k in range(K):
             first[k] += gamma[a, k]
     for i in range(K):
@@ -129,44 +144,44 @@ def chain_viterbi(log_obs, log_startprob, log_transmat):
 # --- jDBN-1: two chains, the joint transition is kron(A_h, A_e) but never formed --------------------
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _times_ae(alpha_t, ae, nh, ne, out):
     """out[i, j'] = sum_j alpha_t[i * ne + j] * ae[j, j']."""
+    out.fill(0.0)
     for i in range(nh):
-        for jp in range(ne):
-            acc = 0.0
-            for j in range(ne):
-                acc += alpha_t[i * ne + j] * ae[j, jp]
-            out[i, jp] = acc
+        for j in range(ne):
+            a = alpha_t[i * ne + j]
+            for jp in range(ne):
+                out[i, jp] += a * ae[j, jp]
 
 
 @njit(cache=True, nogil=True)
 def factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae):
     """alpha_{t+1} = (A_h^T alpha_t A_e) .* O_{t+1}, alpha as an (nh, ne) table. Same returns as chain_forward."""
     nh, ne = ah.shape[0], ae.shape[0]
-    N, K = log_obs.shape
-    obs = np.empty((N, K))
+    obs, loglik = scaled_observations(log_obs)
+    N, K = obs.shape
     alpha = np.empty((N, K))
     scale = np.empty(N)
     tmp = np.empty((nh, ne))
-    loglik = 0.0
     for s in range(len(starts) - 1):
         a, b = starts[s], starts[s + 1]
-        loglik += _scaled_observations(log_obs, a, b, obs)
         for i in range(nh):
             for j in range(ne):
                 alpha[a, i * ne + j] = pi_h[i] * pi_e[j] * obs[a, i * ne + j]
-        scale[a] = _normalise(alpha[a])
+        scale[a] = _normalise(alpha, a)
         loglik += np.log(scale[a])
         for t in range(a + 1, b):
             _times_ae(alpha[t - 1], ae, nh, ne, tmp)
+            _clear(alpha, t)
             for ip in range(nh):
-                for jp in range(ne):
-                    acc = 0.0
-                    for i in range(nh):
-                        acc += ah[i, ip] * tmp[i, jp]
-                    alpha[t, ip * ne + jp] = acc * obs[t, ip * ne + jp]
-            scale[t] = _normalise(alpha[t])
+                for i in range(nh):
+                    h = ah[i, ip]
+                    for jp in range(ne):
+                        alpha[t, ip * ne + jp] += h * tmp[i, jp]
+            for k in range(K):
+                alpha[t, k] *= obs[t, k]
+            scale[t] = _normalise(alpha, t)
             loglik += np.log(scale[t])
     return loglik, alpha, obs, scale
 
@@ -187,27 +202,29 @@ def factorial_forward_backward(log_obs, starts, pi_h, ah, pi_e, ae, want_stats):
     m = np.empty((nh, ne))
     ah_m = np.empty((nh, ne))
     alpha_ae = np.empty((nh, ne))
+    ae_t = np.ascontiguousarray(ae.T)
     for s in range(len(starts) - 1):
         a, b = starts[s], starts[s + 1]
-        gamma[b - 1, :] = 1.0
+        for k in range(K):
+            gamma[b - 1, k] = 1.0
         for t in range(b - 2, a - 1, -1):
             for ip in range(nh):
                 for jp in range(ne):
                     k = ip * ne + jp
                     m[ip, jp] = obs[t + 1, k] * gamma[t + 1, k] / scale[t + 1]
             # beta_t = A_h M A_e^T, done as (A_h M) then times A_e^T
+            ah_m.fill(0.0)
+            for i in range(nh):
+                for ip in range(nh):
+                    h = ah[i, ip]
+                    for jp in range(ne):
+                        ah_m[i, jp] += h * m[ip, jp]
+            _clear(gamma, t)
             for i in range(nh):
                 for jp in range(ne):
-                    acc = 0.0
-                    for ip in range(nh):
-                        acc += ah[i, ip] * m[ip, jp]
-                    ah_m[i, jp] = acc
-            for i in range(nh):
-                for j in range(ne):
-                    acc = 0.0
-                    for jp in range(ne):
-                        acc += ah_m[i, jp] * ae[j, jp]
-                    gamma[t, i * ne + j] = acc
+                    v = ah_m[i, jp]
+                    for j in range(ne):
+                        gamma[t, i * ne + j] += v * ae_t[jp, j]
             if want_stats:
                 # xi_h[i, i'] / A_h[i, i'] = sum_j' (alpha_t A_e)[i, j'] M[i', j']
                 _times_ae(alpha[t], ae, nh, ne, alpha_ae)
@@ -218,18 +235,17 @@ def factorial_forward_backward(log_obs, starts, pi_h, ah, pi_e, ae, want_stats):
                             acc += alpha_ae[i, jp] * m[ip, jp]
                         xi_h[i, ip] += acc
                 # xi_e[j, j'] / A_e[j, j'] = sum_i alpha_t[i, j] (A_h M)[i, j']
-                for j in range(ne):
-                    for jp in range(ne):
-                        acc = 0.0
-                        for i in range(nh):
-                            acc += alpha[t, i * ne + j] * ah_m[i, jp]
-                        xi_e[j, jp] += acc
+                for i in range(nh):
+                    for j in range(ne):
+                        w = alpha[t, i * ne + j]
+                        for jp in range(ne):
+                            xi_e[j, jp] += w * ah_m[i, jp]
             for k in range(K):
                 gamma[t + 1, k] *= alpha[t + 1, k]
-            _normalise(gamma[t + 1])
+            _normalise(gamma, t + 1)
         for k in range(K):
             gamma[a, k] *= alpha[a, k]
-        _normalise(gamma[a])
+        _normalise(gamma, a)
         for k in range(K):
             first[k] += gamma[a, k]
     xi_h *= ah

@@ -112,3 +112,15 @@ def test_bad_names_and_speech_are_rejected():
     with pytest.raises(ValueError, match=r"speech has shape \(10, 5\)"):
         make_model("jdbn3").synthesize(np.zeros((10, 5)))
     assert set(MODELS) == {"separate", "jdbn1", "jdbn2", "jdbn3"}
+
+
+def test_refitting_replaces_cached_speech_densities():
+    rng = np.random.default_rng(4)
+    first, second = random_sequences(rng, [150, 150]), random_sequences(rng, [150, 150])
+    speech = rng.normal(size=(50, 6))
+    model = make_model("jdbn1", n_head=2, n_eyebrow=2, n_iter=3).fit(first)
+    model.synthesize(speech)
+    model.fit([(s * 3.0 + 1.0, h, e) for s, h, e in second])
+    fresh = make_model("jdbn1", n_head=2, n_eyebrow=2, n_iter=3).fit([(s * 3.0 + 1.0, h, e) for s, h, e in second])
+    for a, b in zip(model.synthesize(speech), fresh.synthesize(speech)):
+        np.testing.assert_array_equal(a, b)

@@ -1,0 +1,125 @@
+"""Benchmark of the DBN engines against named baselines measured in the same run (issue 3).
+
+  1. jDBN-3 EM seconds per iteration vs hmmlearn GaussianHMM(covariance_type='full'), 12 states, 15-D.
+  2. jDBN-3 inference (speech only, Eq 15) per 600-frame utterance vs hmmlearn predict_proba on the
+     same model's speech marginal (6-D), plus the same Eq 15 product.
+  3. jDBN-1 inference per 600 frames: the Kronecker factorial engine vs a naive single chain over the
+     80 joint states with the 80x80 matrix kron(A_h, A_e) (the same compiled kernel otherwise).
+
+The data are SYNTHETIC random sequences (313 sequences, about 188k frames, from a random 12-state
+switching Gaussian process), not IEMOCAP. Everything runs under threadpool_limits(1); figures are medians.
+Usage: python bench/bench_models.py [--quick]
+"""
+import argparse
+import copy
+import statistics
+import time
+
+import numpy as np
+from hmmlearn.hmm import GaussianHMM
+from threadpoolctl import threadpool_limits
+
+from synthesis.models import make_model
+from synthesis.models.hmm import Chain
+
+
+def synthetic_sequences(rng, n_sequences, mean_length, n_states=12):
+    """Sequences switching between random full-covariance Gaussians; list of (speech, head, eyebrow)."""
+    means = rng.normal(scale=2.0, size=(n_states, 15))
+    chols = np.linalg.cholesky(np.stack([w @ w.T / 15 + 0.2 * np.eye(15)
+                                         for w in rng.normal(size=(n_states, 15, 15))]))
+    data = []
+    for T in rng.integers(mean_length // 2, 3 * mean_length // 2 + 1, size=n_sequences):
+        durations = rng.geometric(1 / 40, size=T)
+        states = np.repeat(rng.integers(n_states, size=T), durations)[:T]
+        X = means[states] + np.einsum("tij,tj->ti", chols[states], rng.standard_normal((T, 15)))
+        data.append((X[:, :6], X[:, 6:9], X[:, 9:]))
+    return data
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def em_seconds_per_iteration(data, iterations, repeats):
+    """(ours, hmmlearn): the time of `iterations` extra EM iterations over a 1-iteration fit, per iteration."""
+    def ours(n):
+        return lambda: make_model("jdbn3", seed=0, n_iter=n, tol=0.0).fit(data)
+
+    X = np.concatenate([np.hstack(seq) for seq in data])
+    lengths = [len(seq[0]) for seq in data]
+    warm = GaussianHMM(12, covariance_type="full", n_iter=1, random_state=0).fit(X, lengths)
+
+    def theirs():
+        # starts from fitted parameters, so only EM iterations are timed
+        model = copy.deepcopy(warm)
+        model.set_params(init_params="", n_iter=iterations, tol=-np.inf)
+        model.fit(X, lengths)
+
+    ours(1)()   # compile and warm caches
+    ours_per_iter = (median_time(ours(1 + iterations), repeats) - median_time(ours(1), repeats)) / iterations
+    theirs_per_iter = median_time(theirs, repeats) / iterations
+    return ours_per_iter, theirs_per_iter
+
+
+def jdbn3_inference_ms(model, speech, repeats):
+    means_z = model.blocks[1].means
+    marginal = GaussianHMM(model.engine.n_states, covariance_type="full")
+    marginal.startprob_, marginal.transmat_ = model.engine.startprob, model.engine.transmat
+    marginal.means_, marginal.covars_ = model.gaussian("speech")
+    marginal.n_features = 6
+    center, scale = model.center_[6:], model.scale_[6:]
+
+    def theirs():
+        return center + scale * (marginal.predict_proba(speech) @ means_z)
+
+    np.testing.assert_allclose(theirs(), np.hstack(model.synthesize(speech)), atol=1e-6)
+    return (1e3 * median_time(lambda: model.synthesize(speech), repeats),
+            1e3 * median_time(theirs, repeats))
+
+
+def jdbn1_inference_ms(model, speech, repeats):
+    naive = copy.deepcopy(model)
+    naive.engine = Chain(model.engine.n_states, [])
+    naive.engine.startprob, naive.engine.transmat = model.engine.joint()
+    for a, b in zip(model.synthesize(speech), naive.synthesize(speech)):
+        np.testing.assert_allclose(a, b, atol=1e-8)
+    naive.synthesize(speech)
+    return (1e3 * median_time(lambda: model.synthesize(speech), repeats),
+            1e3 * median_time(lambda: naive.synthesize(speech), repeats))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="40 sequences and fewer repeats (smoke run)")
+    args = parser.parse_args(argv)
+    n_sequences, iterations, repeats = (40, 2, 2) if args.quick else (313, 3, 3)
+    rng = np.random.default_rng(0)
+    data = synthetic_sequences(rng, n_sequences, 600)
+    frames = sum(len(seq[0]) for seq in data)
+    print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); medians")
+    with threadpool_limits(1):
+        ours, theirs = em_seconds_per_iteration(data, iterations, repeats)
+        print(f"jDBN-3 EM (12 states): {ours:.3f} s/iter; hmmlearn GaussianHMM(full, 15-D): {theirs:.3f} s/iter; "
+              f"speed-up {theirs / ours:.1f}x (target >= 10x)")
+
+        speech = synthetic_sequences(np.random.default_rng(1), 1, 600)[0][0][:600]
+        speech = np.resize(speech, (600, 6))
+        jdbn3 = make_model("jdbn3", seed=0, n_iter=5).fit(data[:40])
+        ours, theirs = jdbn3_inference_ms(jdbn3, speech, 50 if args.quick else 200)
+        print(f"jDBN-3 inference: {ours:.3f} ms/600 frames; hmmlearn predict_proba + Eq 15: {theirs:.3f} ms; "
+              f"speed-up {theirs / ours:.1f}x (target <= 0.5 ms)")
+
+        jdbn1 = make_model("jdbn1", seed=0, n_iter=3).fit(data[:20])
+        ours, naive = jdbn1_inference_ms(jdbn1, speech, 20 if args.quick else 100)
+        print(f"jDBN-1 inference (8x10 states): Kronecker engine {ours:.3f} ms/600 frames; naive 80x80 engine "
+              f"{naive:.3f} ms; speed-up {naive / ours:.1f}x (target <= 3 ms)")
+
+
+if __name__ == "__main__":
+    main()
