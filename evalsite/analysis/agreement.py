@@ -1,0 +1,82 @@
+"""Inter-rater agreement: ICC(2,1) and ICC(2,k) (Shrout & Fleiss 1979) and Krippendorff's alpha (interval)."""
+import numpy as np
+import pandas as pd
+
+TARGET_KEYS = ("sentence", "condition", "mismatched", "training_speaker")
+
+
+def icc_two_way(matrix):
+    """ICC(2,1) and ICC(2,k), two-way random effects, absolute agreement, from the ANOVA mean squares.
+
+    matrix: (n targets, k judges), complete. Shrout & Fleiss (1979), eqs. for Case 2:
+    ICC(2,1) = (BMS - EMS) / (BMS + (k-1) EMS + k (JMS - EMS) / n), ICC(2,k) = (BMS - EMS) / (BMS + (JMS - EMS) / n).
+    """
+    x = np.asarray(matrix, dtype=float)
+    n, k = x.shape
+    if n < 2 or k < 2 or np.isnan(x).any():
+        raise ValueError(f"ICC needs a complete matrix of at least 2 targets x 2 judges, got {x.shape}")
+    grand = x.mean()
+    ss_targets = k * ((x.mean(axis=1) - grand) ** 2).sum()
+    ss_judges = n * ((x.mean(axis=0) - grand) ** 2).sum()
+    ss_error = ((x - grand) ** 2).sum() - ss_targets - ss_judges
+    bms, jms, ems = ss_targets / (n - 1), ss_judges / (k - 1), ss_error / ((n - 1) * (k - 1))
+    return {
+        "icc2_1": (bms - ems) / (bms + (k - 1) * ems + k * (jms - ems) / n),
+        "icc2_k": (bms - ems) / (bms + (jms - ems) / n),
+        "bms": bms, "jms": jms, "ems": ems, "n_targets": n, "k_judges": k,
+    }
+
+
+def krippendorff_alpha_interval(data):
+    """Krippendorff's alpha, interval metric, from the coincidences. data: (raters, units), NaN = missing.
+
+    Units with fewer than two values are not pairable and are left out, as the coefficient defines.
+    """
+    x = np.asarray(data, dtype=float)
+    present = ~np.isnan(x)
+    m = present.sum(axis=0)
+    keep = m >= 2
+    x, present, m = x[:, keep], present[:, keep], m[keep]
+    v = np.where(present, x, 0.0)
+    s1, s2 = v.sum(axis=0), (v ** 2).sum(axis=0)
+    # Sum over ordered pairs i != j within a unit of (v_i - v_j)^2 = 2 (m sum v^2 - (sum v)^2).
+    within = 2 * (m * s2 - s1 ** 2)
+    n = m.sum()
+    d_observed = (within / (m - 1)).sum() / n
+    values = x[present]
+    d_expected = 2 * (n * (values ** 2).sum() - values.sum() ** 2) / (n * (n - 1))
+    return 1.0 - d_observed / d_expected
+
+
+def target_matrix(ratings):
+    """Raters x targets (one target = one stimulus: sentence, condition, and mismatch), NaN where unrated."""
+    keys = [k for k in TARGET_KEYS if k in ratings.columns]
+    table = ratings.pivot_table(index="rater", columns=keys, values="score", aggfunc="mean")
+    return table
+
+
+def agreement(ratings):
+    """ICC on the targets every rater scored; alpha on all targets (it allows missing), cross-checked."""
+    import krippendorff
+
+    table = target_matrix(ratings)
+    complete = table.dropna(axis=1)
+    result = {"n_raters": int(table.shape[0]), "n_targets": int(table.shape[1]),
+              "n_targets_complete": int(complete.shape[1])}
+    try:
+        result.update(icc_two_way(complete.to_numpy().T))
+    except ValueError as exc:
+        result["icc_error"] = str(exc)
+    data = table.to_numpy()
+    result["alpha_interval"] = krippendorff_alpha_interval(data)
+    # The krippendorff package builds a units x values x values array, far too big for continuous slider
+    # scores, so the cross-check runs both implementations on scores rounded to 0.1 (51 values).
+    rounded = np.round(data, 1)
+    result["alpha_interval_rounded"] = krippendorff_alpha_interval(rounded)
+    result["alpha_interval_rounded_krippendorff_pkg"] = float(
+        krippendorff.alpha(reliability_data=rounded, level_of_measurement="interval"))
+    return result
+
+
+def agreement_table(result):
+    return pd.DataFrame([{k: v for k, v in result.items() if not isinstance(v, str)}])

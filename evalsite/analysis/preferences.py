@@ -1,0 +1,119 @@
+"""Pairwise preferences: proportions, binomial intervals three ways, the exact test, position bias.
+
+Each pair is oriented (first, second) with ``first`` the later condition in the paper's order, so the paper's
+"jDBN-3 chosen 57.6% against Separate" reads as the proportion for ``first``.
+
+Ties ("no preference") rule, stated in every report:
+- ``exclude`` (default): the proportion and its intervals are over decisive trials; ties are counted apart.
+- ``split``: each tie counts half to each side; the proportion and intervals are over all trials.
+The exact binomial test and the position-bias test always use decisive trials only (the sign-test
+convention: a tie carries no information about direction).
+"""
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from .tables import CONDITIONS, NO_PREFERENCE
+
+TIE_RULE_TEXT = {
+    "exclude": "No-preference answers are excluded from the proportion and its intervals (reported separately).",
+    "split": "Each no-preference answer counts half to each side; proportion and intervals are over all trials.",
+}
+TIE_RULES = tuple(TIE_RULE_TEXT)
+LEVELS = (0.95, 0.999)
+
+
+def _z(level):
+    return stats.norm.ppf(0.5 + level / 2)
+
+
+def normal_ci(x, n, level=0.95):
+    """Wald interval p +/- z sqrt(p (1 - p) / n), the normal approximation the paper used, clipped to [0, 1]."""
+    p = x / n
+    half = _z(level) * np.sqrt(p * (1 - p) / n)
+    return max(p - half, 0.0), min(p + half, 1.0)
+
+
+def wilson_ci(x, n, level=0.95):
+    z = _z(level)
+    p = x / n
+    centre = (p + z ** 2 / (2 * n)) / (1 + z ** 2 / n)
+    half = z / (1 + z ** 2 / n) * np.sqrt(p * (1 - p) / n + z ** 2 / (4 * n ** 2))
+    return centre - half, centre + half
+
+
+def clopper_pearson_ci(x, n, level=0.95):
+    """Exact interval from the beta quantiles (defined for a fractional x too, as under the split rule)."""
+    alpha = 1 - level
+    low = stats.beta.ppf(alpha / 2, x, n - x + 1) if x > 0 else 0.0
+    high = stats.beta.ppf(1 - alpha / 2, x + 1, n - x) if x < n else 1.0
+    return float(low), float(high)
+
+
+INTERVALS = {"normal": normal_ci, "wilson": wilson_ci, "clopper_pearson": clopper_pearson_ci}
+
+
+def binomial_test(x, n):
+    """Exact two-sided binomial test of x successes in n against 0.5 (scipy.stats.binomtest)."""
+    return float(stats.binomtest(int(x), int(n), 0.5).pvalue) if n > 0 else np.nan
+
+
+def orient(a, b):
+    """(first, second): the later condition in the paper's order comes first."""
+    rank = {c: i for i, c in enumerate(CONDITIONS)}
+    return (a, b) if rank[a] > rank[b] else (b, a)
+
+
+def level_key(level):
+    """0.95 -> '95', 0.999 -> '99_9' (used in column and JSON key names)."""
+    return f"{100 * level:g}".replace(".", "_")
+
+
+def preference_table(preferences, tie_rule="exclude", levels=LEVELS):
+    """One row per pair: counts, proportions, intervals (3 methods x levels), exact test, position bias."""
+    if tie_rule not in TIE_RULES:
+        raise ValueError(f"tie_rule must be one of {TIE_RULES}, got {tie_rule!r}")
+    pairs = [orient(a, b) for a, b in zip(preferences["left"], preferences["right"])]
+    frame = preferences.assign(first=[p[0] for p in pairs], second=[p[1] for p in pairs])
+    rows = []
+    for (first, second), trials in frame.groupby(["first", "second"], sort=False):
+        n_first = int((trials["chosen"] == first).sum())
+        n_second = int((trials["chosen"] == second).sum())
+        n_none = int((trials["chosen"] == NO_PREFERENCE).sum())
+        decisive = n_first + n_second
+        x, n = (n_first, decisive) if tie_rule == "exclude" else (n_first + n_none / 2, len(trials))
+        row = {"pair": f"{first}-{second}", "first": first, "second": second, "n_trials": len(trials),
+               "n_first": n_first, "n_second": n_second, "n_none": n_none, "tie_rule": tie_rule, "n": n,
+               "prop_first": x / n if n else np.nan, "prop_second": (n - x) / n if n else np.nan}
+        for method, interval in INTERVALS.items():
+            for level in levels:
+                low, high = interval(x, n, level) if n else (np.nan, np.nan)
+                row[f"{method}_{level_key(level)}_low"], row[f"{method}_{level_key(level)}_high"] = low, high
+        row["binom_p"] = binomial_test(n_first, decisive)
+        row.update(_position(trials))
+        rows.append(row)
+    order = {f"{a}-{b}": i for i, (a, b) in enumerate(_paper_pairs())}
+    table = pd.DataFrame(rows)
+    if len(table):
+        table = table.assign(_k=table["pair"].map(order).fillna(len(order))).sort_values(["_k", "pair"])
+        table = table.drop(columns="_k").reset_index(drop=True)
+    return table
+
+
+def _paper_pairs():
+    """Fig. 9's order: (a) Separate vs Original, (b) jDBN-3 vs Original, (c) jDBN-3 vs Separate."""
+    return [("separate", "original"), ("jdbn3", "original"), ("jdbn3", "separate")]
+
+
+def _position(trials):
+    side = trials["chosen_side"]
+    n_left, n_right = int((side == "left").sum()), int((side == "right").sum())
+    return {"n_left": n_left, "n_right": n_right, "position_p": binomial_test(n_left, n_left + n_right)}
+
+
+def position_bias(preferences):
+    """Over all decisive trials: did raters pick the left video more often than half the time?"""
+    result = _position(preferences)
+    decisive = result["n_left"] + result["n_right"]
+    result["prop_left"] = result["n_left"] / decisive if decisive else np.nan
+    return result

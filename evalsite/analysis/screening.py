@@ -1,0 +1,108 @@
+"""Rater screening: attention checks, straight-lining, too-fast responses, playback failures.
+
+Two row rules apply before any analysis, whatever the screening: attention-check trials are checks, not data,
+and a trial whose playback failed was not seen, so neither is analysed. The rater rules below then decide
+which raters the "screened" analyses leave out; the "all raters" analyses keep everyone.
+"""
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+
+@dataclass(frozen=True)
+class ScreeningRules:
+    max_attention_failures: int = 0  # a rater failing more attention checks than this is excluded
+    min_score_sd: float = 0.25  # straight-lining: SD of a rater's scores below this (0..5 scale)
+    min_median_rt_ms: float = 1500.0  # too fast: median response time below this
+    max_playback_failure_rate: float = 0.2  # more than this share of trials failed to play
+
+    def describe(self):
+        return (f"A rater is excluded who failed more than {self.max_attention_failures} attention check(s), "
+                f"whose ratings have SD < {self.min_score_sd:g} (straight-lining), whose median response time "
+                f"is < {self.min_median_rt_ms:g} ms, or whose playback failed on more than "
+                f"{100 * self.max_playback_failure_rate:g}% of trials. Attention-check trials and trials whose "
+                f"playback failed are never analysed as data.")
+
+    def as_dict(self):
+        return asdict(self)
+
+
+def is_check(frame):
+    return frame["attention_check"].astype(str).str.len() > 0 if "attention_check" in frame else pd.Series(
+        False, index=frame.index)
+
+
+def data_rows(frame):
+    """The trials that are data: not attention checks, playback not failed."""
+    if frame is None:
+        return None
+    keep = ~is_check(frame)
+    if "playback_failed" in frame:
+        keep &= ~frame["playback_failed"].astype(bool)
+    return frame[keep]
+
+
+_TRIAL_COLUMNS = ("rater", "attention_check", "attention_passed", "playback_failed", "response_time_ms")
+
+
+def _trials(ratings, preferences):
+    """Both tables' trials in one frame, with the columns screening reads (NaN where a table lacks one)."""
+    parts = []
+    for kind, frame in (("rating", ratings), ("preference", preferences)):
+        if frame is not None and len(frame):
+            parts.append(frame[[c for c in _TRIAL_COLUMNS if c in frame]].assign(kind=kind))
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=[*_TRIAL_COLUMNS, "kind"])
+
+
+def screen_raters(ratings, preferences=None, rules=ScreeningRules()):
+    """One row per rater: the measures, a boolean ``excluded`` and the ``reasons``. A check whose columns are
+    absent is skipped (its measure is NaN), never counted as passed or failed."""
+    trials = _trials(ratings, preferences)
+    g = trials.groupby("rater")
+    out = pd.DataFrame({"n_ratings": g["kind"].apply(lambda k: int((k == "rating").sum())),
+                        "n_preferences": g["kind"].apply(lambda k: int((k == "preference").sum()))})
+    if "attention_check" in trials:
+        checks = trials[trials["attention_check"].fillna("").astype(str).str.len() > 0]
+        failed = checks["attention_passed"].map(lambda v: v is False) if "attention_passed" in checks else False
+        out["attention_checks"] = checks.groupby("rater").size().reindex(out.index, fill_value=0)
+        out["attention_failures"] = pd.Series(failed, index=checks.index).groupby(checks["rater"]).sum().reindex(
+            out.index, fill_value=0)
+    else:
+        out["attention_checks"] = out["attention_failures"] = np.nan
+    if "playback_failed" in trials:
+        failed = trials["playback_failed"].map(lambda v: v is True)
+        out["playback_failures"] = failed.groupby(trials["rater"]).sum()
+        out["playback_failure_rate"] = out["playback_failures"] / g.size()
+    else:
+        out["playback_failures"] = out["playback_failure_rate"] = np.nan
+    out["median_rt_ms"] = g["response_time_ms"].median() if "response_time_ms" in trials else np.nan
+    scored = data_rows(ratings) if ratings is not None else None
+    out["score_sd"] = scored.groupby("rater")["score"].std(ddof=0) if scored is not None else np.nan
+    reasons = pd.DataFrame({
+        "attention": out["attention_failures"] > rules.max_attention_failures,
+        "straight-lining": out["score_sd"] < rules.min_score_sd,
+        "too fast": out["median_rt_ms"] < rules.min_median_rt_ms,
+        "playback": out["playback_failure_rate"] > rules.max_playback_failure_rate,
+    }, index=out.index)
+    out["excluded"] = reasons.any(axis=1)
+    out["reasons"] = reasons.apply(lambda row: ", ".join(k for k, v in row.items() if v), axis=1)
+    out.index.name = "rater"
+    return out.reset_index()
+
+
+def summary(screened, rules, ratings=None, preferences=None):
+    """Counts for the report: raters, excluded raters, and how many for each reason."""
+    reasons = {}
+    for text in screened["reasons"]:
+        for reason in filter(None, text.split(", ")):
+            reasons[reason] = reasons.get(reason, 0) + 1
+    available = {
+        "attention": any(f is not None and "attention_check" in f for f in (ratings, preferences)),
+        "straight-lining": ratings is not None,
+        "too fast": any(f is not None and "response_time_ms" in f for f in (ratings, preferences)),
+        "playback": any(f is not None and "playback_failed" in f for f in (ratings, preferences)),
+    }
+    return {"rule": rules.describe(), "rules": rules.as_dict(), "n_raters": int(len(screened)),
+            "n_excluded": int(screened["excluded"].sum()), "by_reason": reasons, "checks_available": available,
+            "excluded_raters": sorted(screened.loc[screened["excluded"], "rater"].astype(str))}

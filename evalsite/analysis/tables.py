@@ -1,0 +1,232 @@
+"""Reading and validating the tidy ratings and preference tables (the studies export, or CSV from another tool).
+
+Every error names where the bad value is: file (or frame), line (CSV line, header = line 1) and column.
+"""
+import csv
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+# Condition codes in the paper's order (Fig. 8), with the names the paper prints.
+CONDITION_NAMES = {
+    "original": "Original",
+    "no_eyebrow": "No Eyebrow",
+    "no_head": "No Head",
+    "separate": "Separate",
+    "only_head": "Only Head",
+    "jdbn1": "jDBN-1",
+    "jdbn2": "jDBN-2",
+    "jdbn3": "jDBN-3",
+}
+CONDITIONS = tuple(CONDITION_NAMES)
+NO_PREFERENCE = "none"
+SCORE_RANGE = (0.0, 5.0)
+
+RATINGS_COLUMNS = ("rater", "sentence", "condition", "score", "mismatched")
+PREFERENCES_COLUMNS = ("rater", "sentence", "left", "right", "chosen")
+_TRUE = {"true", "1", "yes", "y", "t"}
+_FALSE = {"false", "0", "no", "n", "f"}
+
+
+class TableError(ValueError):
+    """Bad input, located: ``source`` (file or frame name), ``line`` (CSV line, or a ``Row`` of a frame), ``column``."""
+
+    def __init__(self, source, message, line=None, column=None):
+        self.source, self.line, self.column = source, line, column
+        where = str(source)
+        if isinstance(line, Row):
+            where += f", row {int(line)}"
+        elif line is not None:
+            where += f", line {line}"
+        if column is not None:
+            where += f", column '{column}'"
+        super().__init__(f"{where}: {message}")
+
+
+class Row(int):
+    """A 1-based row number of a DataFrame (as opposed to a CSV line number)."""
+
+
+def _squash(name):
+    return re.sub(r"[\s_\-]+", "", str(name)).lower()
+
+
+_CONDITION_LOOKUP = {_squash(k): k for k in CONDITIONS} | {_squash(v): k for k, v in CONDITION_NAMES.items()}
+
+
+def condition_code(value):
+    """'jDBN-3', 'jdbn3', 'Only Head', 'only_head' -> the condition code; None when unknown."""
+    return _CONDITION_LOOKUP.get(_squash(value))
+
+
+def condition_name(code):
+    return CONDITION_NAMES.get(code, code)
+
+
+def present_conditions(codes):
+    """The condition codes present in ``codes``, in the paper's order."""
+    seen = set(codes)
+    return [c for c in CONDITIONS if c in seen]
+
+
+def _lines(df, lines):
+    return list(lines) if lines is not None else [Row(i + 1) for i in range(len(df))]
+
+
+def _require(df, columns, source, lines):
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise TableError(source, f"missing required column(s) {', '.join(missing)}; found: {', '.join(map(str, df.columns))}",
+                         line=None if lines is None else 1, column=missing[0])
+
+
+def _conditions(df, column, source, lines, allow=()):
+    out = []
+    for value, line in zip(df[column], lines):
+        if str(value).strip().lower() in allow:
+            out.append(str(value).strip().lower())
+            continue
+        code = condition_code(value)
+        if code is None:
+            raise TableError(source, f"unknown condition {value!r} (known: {', '.join(CONDITIONS)} or their names)",
+                             line=line, column=column)
+        out.append(code)
+    return out
+
+
+def _booleans(df, column, source, lines, default=None):
+    out = []
+    for value, line in zip(df[column], lines):
+        if isinstance(value, (bool, np.bool_)):
+            out.append(bool(value))
+            continue
+        text = "" if value is None or (isinstance(value, float) and np.isnan(value)) else str(value).strip().lower()
+        if text in _TRUE:
+            out.append(True)
+        elif text in _FALSE or (text == "" and default is False):
+            out.append(False)
+        elif text == "" and default is None:
+            out.append(None)
+        else:
+            raise TableError(source, f"{value!r} is not a boolean (true/false/1/0)", line=line, column=column)
+    return out
+
+
+def _numbers(df, column, source, lines, low=None, high=None, required=True):
+    out = np.empty(len(df))
+    for i, (value, line) in enumerate(zip(df[column], lines)):
+        text = "" if value is None else str(value).strip()
+        if text in ("", "nan", "NaN") and not required:
+            out[i] = np.nan
+            continue
+        try:
+            x = float(text)
+        except ValueError:
+            raise TableError(source, f"{value!r} is not a number", line=line, column=column) from None
+        if not np.isfinite(x):
+            raise TableError(source, f"{value!r} is not a finite number", line=line, column=column)
+        if (low is not None and x < low) or (high is not None and x > high):
+            raise TableError(source, f"{x:g} is out of range [{low:g}, {high:g}]", line=line, column=column)
+        out[i] = x
+    return out
+
+
+def _strings(df, column, source, lines):
+    values = df[column].astype(str).str.strip()
+    for value, line in zip(values, lines):
+        if value in ("", "nan", "None"):
+            raise TableError(source, "empty value", line=line, column=column)
+    return values.to_numpy()
+
+
+def _optional_common(df, out, source, lines):
+    """Columns used by screening when present; normalised so analyses can rely on their types."""
+    if "response_time_ms" in df.columns:
+        out["response_time_ms"] = _numbers(df, "response_time_ms", source, lines, low=0, required=False)
+    for column in ("playback_failed", "played_to_end", "attention_passed"):
+        if column in df.columns:
+            out[column] = _booleans(df, column, source, lines, default=None if column == "attention_passed" else False)
+    if "attention_check" in df.columns:
+        out["attention_check"] = df["attention_check"].fillna("").astype(str).str.strip().replace({"nan": "", "None": ""})
+    for column in ("speaker", "corpus", "study", "session", "stimulus"):
+        if column in df.columns:
+            out[column] = df[column].fillna("").astype(str)
+
+
+def clean_ratings(df, source="ratings", lines=None):
+    """Validate a ratings frame and return a normalised copy (condition codes, float scores, bool mismatched)."""
+    _require(df, RATINGS_COLUMNS, source, lines)
+    df = df.reset_index(drop=True)
+    lines = _lines(df, lines)
+    out = pd.DataFrame({
+        "rater": _strings(df, "rater", source, lines),
+        "sentence": _strings(df, "sentence", source, lines),
+        "condition": _conditions(df, "condition", source, lines),
+        "score": _numbers(df, "score", source, lines, *SCORE_RANGE),
+        "mismatched": _booleans(df, "mismatched", source, lines, default=False),
+    })
+    if "training_speaker" in df.columns:
+        out["training_speaker"] = df["training_speaker"].fillna("").astype(str)
+    _optional_common(df, out, source, lines)
+    return out
+
+
+def clean_preferences(df, source="preferences", lines=None):
+    """Validate a preference frame: ``chosen`` must be ``left``'s or ``right``'s condition, or "none"."""
+    _require(df, PREFERENCES_COLUMNS, source, lines)
+    df = df.reset_index(drop=True)
+    lines = _lines(df, lines)
+    out = pd.DataFrame({
+        "rater": _strings(df, "rater", source, lines),
+        "sentence": _strings(df, "sentence", source, lines),
+        "left": _conditions(df, "left", source, lines),
+        "right": _conditions(df, "right", source, lines),
+        "chosen": _conditions(df, "chosen", source, lines, allow=(NO_PREFERENCE, "")),
+    })
+    out["chosen"] = out["chosen"].replace({"": NO_PREFERENCE})
+    for i, row in enumerate(out.itertuples()):
+        if row.left == row.right:
+            raise TableError(source, f"left and right are the same condition {row.left!r}", line=lines[i], column="right")
+        if row.chosen not in (row.left, row.right, NO_PREFERENCE):
+            raise TableError(source, f"chosen {row.chosen!r} is neither left ({row.left}) nor right ({row.right}) "
+                             f"nor '{NO_PREFERENCE}'", line=lines[i], column="chosen")
+    out["chosen_side"] = np.where(out["chosen"] == NO_PREFERENCE, "none",
+                                  np.where(out["chosen"] == out["left"], "left", "right"))
+    _optional_common(df, out, source, lines)
+    return out
+
+
+def read_csv_table(path):
+    """(frame of strings, CSV line number of each row). Line numbers count quoted newlines correctly."""
+    path = Path(path)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if header is None:
+                raise TableError(path, "empty file (no header line)", line=1)
+            rows, lines = [], []
+            for row in reader:
+                if not any(cell.strip() for cell in row):
+                    continue
+                if len(row) != len(header):
+                    raise TableError(path, f"{len(row)} fields, the header has {len(header)}", line=reader.line_num)
+                rows.append(row)
+                lines.append(reader.line_num)
+    except FileNotFoundError:
+        raise TableError(path, "no such file") from None
+    except UnicodeDecodeError as exc:
+        raise TableError(path, f"not UTF-8 text ({exc.reason})") from None
+    return pd.DataFrame(rows, columns=[h.strip() for h in header]), lines
+
+
+def read_ratings_csv(path):
+    frame, lines = read_csv_table(path)
+    return clean_ratings(frame, source=str(path), lines=lines)
+
+
+def read_preferences_csv(path):
+    frame, lines = read_csv_table(path)
+    return clean_preferences(frame, source=str(path), lines=lines)

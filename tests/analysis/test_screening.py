@@ -1,0 +1,60 @@
+"""Rater screening: each rule catches its rater, rules without columns are skipped, row rules drop checks."""
+import pytest
+
+from evalsite.analysis.screening import ScreeningRules, data_rows, screen_raters, summary
+from evalsite.analysis.tables import clean_preferences, clean_ratings
+
+from .conftest import simulate
+
+
+@pytest.fixture
+def planted():
+    ratings, prefs = simulate(raters=6, speakers=1, sentences_per_speaker=2, seed=3)
+    ratings.loc[ratings.rater == "r01", "score"] = 2.5  # straight-liner
+    ratings.loc[ratings.rater == "r02", "response_time_ms"] = 400.0
+    prefs.loc[prefs.rater == "r02", "response_time_ms"] = 300.0  # too fast
+    check = ratings.index[ratings.rater == "r03"][:2]
+    ratings.loc[check, "attention_check"] = "instructed"
+    ratings.loc[check, "attention_passed"] = ["True", "False"]  # one failure
+    failed = prefs.index[prefs.rater == "r04"]
+    prefs.loc[failed, "playback_failed"] = True  # every preference trial failed to play
+    return clean_ratings(ratings), clean_preferences(prefs)
+
+
+def test_each_rule_catches_its_rater(planted):
+    table = screen_raters(*planted).set_index("rater")
+    assert table.loc["r01", "reasons"] == "straight-lining" and table.loc["r01", "score_sd"] == 0
+    assert table.loc["r02", "reasons"] == "too fast"
+    assert table.loc["r03", "reasons"] == "attention" and table.loc["r03", "attention_failures"] == 1
+    assert table.loc["r03", "attention_checks"] == 2
+    assert table.loc["r04", "reasons"] == "playback"
+    assert table.loc["r04", "playback_failure_rate"] == pytest.approx(6 / (18 + 6))
+    assert not table.loc["r00", "excluded"] and table.loc["r00", "reasons"] == ""
+    assert table["excluded"].sum() == 4
+    s = summary(table.reset_index(), ScreeningRules(), *planted)
+    assert s["n_excluded"] == 4 and s["by_reason"] == {"straight-lining": 1, "too fast": 1, "attention": 1,
+                                                        "playback": 1}
+    assert s["excluded_raters"] == ["r01", "r02", "r03", "r04"] and "SD < 0.25" in s["rule"]
+
+
+def test_thresholds_are_configurable(planted):
+    lenient = ScreeningRules(max_attention_failures=1, min_score_sd=0, min_median_rt_ms=0,
+                             max_playback_failure_rate=1)
+    assert not screen_raters(*planted, rules=lenient)["excluded"].any()
+
+
+def test_checks_without_columns_are_skipped():
+    ratings = clean_ratings(simulate(raters=3, speakers=1, sentences_per_speaker=1)[0][
+        ["rater", "sentence", "condition", "score", "mismatched"]])
+    table = screen_raters(ratings)
+    assert table["median_rt_ms"].isna().all() and table["attention_failures"].isna().all()
+    assert not table["excluded"].any()
+    s = summary(table, ScreeningRules(), ratings, None)
+    assert s["checks_available"] == {"attention": False, "straight-lining": True, "too fast": False,
+                                     "playback": False}
+
+
+def test_data_rows_drop_checks_and_failed_playback(planted):
+    ratings, prefs = planted
+    assert len(data_rows(ratings)) == len(ratings) - 2
+    assert len(data_rows(prefs)) == len(prefs) - 6
