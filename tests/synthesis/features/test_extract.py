@@ -43,3 +43,18 @@ def test_f0_lies_in_the_speakers_pitch_range(extracted):
     for utt, streams in extracted:
         low, high = (100, 500) if utt.gender == "F" else (60, 300)
         assert low <= streams.speech[:, 0].min() and streams.speech[:, 0].max() <= high
+
+
+def test_without_raw_face_markers_the_head_comes_from_mocap_head(corpus_copy):
+    # A real IEMOCAP release keeps hand markers in MOCAP_hand.
+    from synthesis.corpus import CorpusFormatError
+
+    corpus = open_corpus(corpus_copy)
+    utt = corpus.utterances()[0]
+    path = corpus.motion_path(utt, "MOCAP_hand")
+    path.write_text("Frame# Time RTHM LTHM\nX Y Z X Y Z\n1 0.0083 1 2 3 4 5 6\n")
+    assert not corpus.has_raw_face_markers(utt)
+    with pytest.raises(CorpusFormatError, match="MOCAP_hand does not list the 55 face markers"):
+        corpus.raw_markers(utt)
+    streams = extract_streams(corpus, utt)
+    np.testing.assert_array_equal(streams.head, np.radians(corpus.head(utt)[:, :3]))
