@@ -98,3 +98,20 @@ def test_utterance_names(name, parts):
 def test_bad_utterance_names(name):
     with pytest.raises(ValueError, match="not an IEMOCAP utterance name"):
         parse_utterance_id(name)
+
+
+def test_writers_round_trip_through_the_readers(tmp_path):
+    from synthesis.corpus.mocap_format import read_head_file, read_marker_file, write_head_file, write_marker_file
+
+    rng = np.random.default_rng(0)
+    times = np.arange(30) / 120
+    xyz = np.round(rng.normal(0, 50, (30, 55, 3)), 4)
+    xyz[3:9, 7] = np.nan
+    write_marker_file(tmp_path / "m.txt", times, xyz)
+    frames, got_times, got = read_marker_file(tmp_path / "m.txt")
+    np.testing.assert_array_equal(frames, np.arange(1, 31))
+    np.testing.assert_allclose(got_times, times, atol=5e-5)
+    np.testing.assert_array_equal(got, xyz)
+    head = np.round(rng.normal(0, 5, (30, 6)), 4)
+    write_head_file(tmp_path / "h.txt", times, head)
+    np.testing.assert_array_equal(read_head_file(tmp_path / "h.txt")[2], head)
