@@ -1,0 +1,81 @@
+"""Offscreen drawing of the avatar with pyrender: a fixed camera, one mesh, one renderer per process.
+
+The mesh's topology never changes, so each frame only its vertex buffer (positions and lit colours,
+see ``shading``) is rewritten in place; the scene, camera and GL context are made once per process
+(EGL contexts cannot cross a fork, hence the spawn pools of ``synthesis.parallel``).
+"""
+import numpy as np
+
+from .gl import GL, pyrender
+
+CAMERA_POSITION = np.array([0.0, -0.035, 0.80])
+CAMERA_YFOV = np.radians(27.0)
+BACKGROUND = (0.30, 0.33, 0.38)
+
+_RENDERER = None  # the process's one renderer, made on first use
+
+
+def check_size(size):
+    """(width, height) as ints; both must be even (yuv420p halves them) and positive."""
+    width, height = (int(v) for v in size)
+    if width <= 0 or height <= 0 or width % 2 or height % 2:
+        raise ValueError(f"size must be two positive even numbers (width, height), got {size!r}")
+    return width, height
+
+
+class FrameRenderer:
+    """Draws (N, 3) vertices with (N, 3) sRGB colours over the faces given at construction."""
+
+    def __init__(self, faces, n_vertices, size):
+        width, height = check_size(size)
+        self.n = n_vertices
+        self._scene = pyrender.Scene(bg_color=[*BACKGROUND, 1.0], ambient_light=[0.0, 0.0, 0.0])
+        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[1.0, 1.0, 1.0, 1.0], doubleSided=False)
+        self._primitive = pyrender.Primitive(
+            positions=np.zeros((n_vertices, 3), np.float32),
+            color_0=np.ones((n_vertices, 4), np.float32),
+            indices=np.asarray(faces, np.uint32), material=material, mode=pyrender.GLTF.TRIANGLES)
+        # bounds are only used for shadows and clipping planes: give the head's extent, not zeros
+        self._primitive._bounds = np.array([[-0.25, -0.35, -0.15], [0.25, 0.2, 0.15]])
+        self._scene.add(pyrender.Mesh([self._primitive]))
+        pose = np.eye(4)
+        pose[:3, 3] = CAMERA_POSITION
+        self._scene.add(pyrender.PerspectiveCamera(yfov=CAMERA_YFOV, znear=0.3, zfar=1.5), pose=pose)
+        self._renderer = pyrender.OffscreenRenderer(width, height)
+        self._buffer = np.zeros((n_vertices, 7), np.float32)
+        self._buffer[:, 6] = 1.0
+        self._bound = False
+
+    @property
+    def size(self):
+        return self._renderer.viewport_width, self._renderer.viewport_height
+
+    def resize(self, size):
+        width, height = check_size(size)
+        self._renderer.viewport_width, self._renderer.viewport_height = width, height
+
+    def render(self, vertices, colours):
+        """(H, W, 3) uint8 image of the mesh with these vertex positions and colours."""
+        self._buffer[:, :3] = vertices
+        self._buffer[:, 3:6] = colours
+        if not self._bound:
+            # the first draw uploads the primitive (pyrender builds its buffers from these arrays)
+            self._primitive.positions = self._buffer[:, :3].copy()
+            self._primitive.color_0 = self._buffer[:, 3:].copy()
+            self._bound = True
+        else:
+            self._renderer._platform.make_current()
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self._primitive._buffers[0])
+            GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self._buffer.nbytes, self._buffer)
+        colour, _ = self._renderer.render(self._scene, flags=pyrender.RenderFlags.FLAT)
+        return colour
+
+
+def frame_renderer(faces, n_vertices, size):
+    """The process's renderer for this mesh, resized to ``size``; made lazily, once per process."""
+    global _RENDERER
+    if _RENDERER is None or _RENDERER.n != n_vertices:
+        _RENDERER = FrameRenderer(faces, n_vertices, size)
+    elif _RENDERER.size != check_size(size):
+        _RENDERER.resize(size)
+    return _RENDERER
