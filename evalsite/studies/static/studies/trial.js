@@ -18,6 +18,7 @@
   var side = null;
   var answerableAt = null;
   var sending = false;
+  var LOAD_FAILED = "This video could not be loaded. Press \u201cVideo does not play\u201d to go on.";
 
   function now() { return Math.round(performance.now() - t0); }
   function note(type, video, extra) {
@@ -63,12 +64,13 @@
       playButtons[i].textContent = playButtons[i].textContent.replace(/^Play/, "Replay");
       refresh();
     });
-    video.addEventListener("error", function () {
-      var code = video.error ? video.error.code : 0;
-      note("error", label, { code: code });
+    function failed() {
+      note("error", label, { code: video.error ? video.error.code : 0 });
       playButtons[i].disabled = false;
-      say("This video could not be loaded. Press \u201cVideo does not play\u201d to go on.");
-    });
+      say(LOAD_FAILED);
+    }
+    video.addEventListener("error", failed);
+    if (video.error) failed();  // it failed before this script ran
   });
 
   function play(i) {
@@ -82,7 +84,7 @@
       started.catch(function (err) {
         note("play_rejected", video.dataset.label || "main", { name: err.name });
         playButtons[i].disabled = false;
-        say("The video did not start. Press Play again, or \u201cVideo does not play\u201d.");
+        say(video.error ? LOAD_FAILED : "The video did not start. Press Play again, or \u201cVideo does not play\u201d.");
       });
     }
   }
