@@ -58,3 +58,19 @@ def test_without_raw_face_markers_the_head_comes_from_mocap_head(corpus_copy):
         corpus.raw_markers(utt)
     streams = extract_streams(corpus, utt)
     np.testing.assert_array_equal(streams.head, np.radians(corpus.head(utt)[:, :3]))
+
+
+def test_audio_shorter_than_the_motion_is_an_error(corpus_copy):
+    import wave
+
+    from synthesis.corpus import CorpusFormatError
+
+    corpus = open_corpus(corpus_copy)
+    utt = corpus.utterances()[0]
+    with wave.open(str(utt.wav_path), "rb") as wav:
+        params, frames = wav.getparams(), wav.readframes(wav.getnframes())
+    with wave.open(str(utt.wav_path), "wb") as wav:
+        wav.setparams(params)
+        wav.writeframes(frames[: len(frames) // 2])
+    with pytest.raises(CorpusFormatError, match=f"{utt.id}.wav lasts .* but .*{utt.id}.txt has"):
+        extract_streams(corpus, utt)
