@@ -5,21 +5,24 @@ streams depend on: the utterance's wav and three MOCAP files, and the MOCAP_rota
 speaker's neutral face is taken from. A stored entry whose key differs is recomputed, so editing a
 source file or bumping FEATURE_VERSION invalidates exactly what it should. Entries are written to a
 temporary file and renamed, so an interrupted build leaves only whole entries and resumes.
+An utterance skipped for a documented reason (:class:`SkippedUtterance`) is cached too, as its
+reason, so asking again raises at once instead of recomputing.
 """
 import hashlib
 import json
 import os
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..corpus import CorpusFormatError, open_corpus
 from ..streams import Streams
+from .errors import SkippedUtterance, SkippedUtteranceWarning
 from .extract import extract_streams
-from .gaps import MotionGapError
 from .neutral import neutral_sources
-from .prosody import PITCH_RANGES, ProsodyError
+from .prosody import PITCH_RANGES
 
 FEATURE_VERSION = 1
 _ARRAYS = ("speech", "head", "eyebrow", "faps", "mask")
@@ -61,21 +64,24 @@ def cache_key(corpus, utt):
 
 
 def _read(path, key):
+    """The stored Streams, or None when absent, stale or unreadable; raises SkippedUtterance for a stored skip."""
     try:
         with np.load(path, allow_pickle=False) as data:
             if str(data["key"]) != key:
                 return None
-            return Streams(str(data["utterance_id"]), *(data[name] for name in _ARRAYS), fps=int(data["fps"]))
+            if "skipped" not in data:
+                return Streams(str(data["utterance_id"]), *(data[name] for name in _ARRAYS), fps=int(data["fps"]))
+            reason = str(data["skipped"])
     except (OSError, KeyError, ValueError):
         return None     # unreadable or from an older layout: recompute
+    raise SkippedUtterance(reason)
 
 
-def _write(path, key, streams):
+def _write(path, key, **arrays):
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as fh:
-        np.savez(fh, key=key, utterance_id=streams.utterance_id, fps=streams.fps,
-                 **{name: getattr(streams, name) for name in _ARRAYS})
+        np.savez(fh, key=key, **arrays)
     os.replace(tmp, path)
 
 
@@ -88,14 +94,33 @@ def load_or_build(corpus, utt, cache_dir=None):
         streams = _read(path, key)
         if streams is not None:
             return streams, True
-    streams = extract_streams(corpus, utt)
-    _write(path, key, streams)
+    try:
+        streams = extract_streams(corpus, utt)
+    except SkippedUtterance as exc:
+        _write(path, key, skipped=str(exc))
+        raise
+    _write(path, key, utterance_id=streams.utterance_id, fps=streams.fps,
+           **{name: getattr(streams, name) for name in _ARRAYS})
     return streams, False
 
 
 def load_streams(corpus, utt, cache_dir=None):
-    """Streams for ``utt`` through the cache (default ``<VAR>/cache``)."""
+    """Streams for ``utt`` through the cache (default ``<VAR>/cache``); raises SkippedUtterance for a skipped one."""
     return load_or_build(corpus, utt, cache_dir)[0]
+
+
+def load_usable_streams(corpus, utterances, cache_dir=None):
+    """``[(utt, streams)]`` for the utterances that have features; the skipped ones are counted in one warning."""
+    usable, skipped = [], []
+    for utt in utterances:
+        try:
+            usable.append((utt, load_streams(corpus, utt, cache_dir)))
+        except SkippedUtterance as exc:
+            skipped.append(str(exc))
+    if skipped:
+        warnings.warn(f"{corpus.label}: skipped {len(skipped)} utterance(s) without features, first: {skipped[0]}",
+                      SkippedUtteranceWarning, stacklevel=2)
+    return usable
 
 
 def build_one(root, utt_id, cache_dir):
@@ -104,7 +129,7 @@ def build_one(root, utt_id, cache_dir):
         _OPEN[root] = open_corpus(root)
     try:
         streams, hit = load_or_build(_OPEN[root], utt_id, cache_dir)
-    except (MotionGapError, ProsodyError) as exc:
+    except SkippedUtterance as exc:
         return utt_id, "skipped", 0, str(exc)
     except CorpusFormatError as exc:
         return utt_id, "failed", 0, str(exc)

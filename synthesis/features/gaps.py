@@ -9,11 +9,12 @@ long gap in the markers behind the head or eyebrow streams raises :class:`Motion
 import numpy as np
 
 from ..corpus.base import MARKERS, MOCAP_FPS, CorpusFormatError
+from .errors import SkippedUtterance
 
 MAX_GAP_S = 0.5
 
 
-class MotionGapError(CorpusFormatError):
+class MotionGapError(CorpusFormatError, SkippedUtterance):
     """A marker needed for the head or eyebrow stream is missing for longer than the allowed gap."""
 
 

@@ -12,13 +12,14 @@ import numpy as np
 import parselmouth
 
 from ..corpus.base import MOCAP_FPS
+from .errors import SkippedUtterance
 
 PITCH_RANGES = {"F": (100.0, 500.0), "M": (60.0, 300.0)}
 PRAAT_STEP = 1 / 60
 _DB_REFERENCE = 2e-5
 
 
-class ProsodyError(ValueError):
+class ProsodyError(SkippedUtterance):
     """The audio has no voiced frames in the pitch range, so F0 cannot be interpolated."""
 
 

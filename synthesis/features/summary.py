@@ -3,8 +3,7 @@ import numpy as np
 
 from ..streams import EYEBROW_FAPS, FPS, HEAD_COLUMNS, SPEECH_COLUMNS
 from .cache import load_or_build
-from .gaps import MotionGapError
-from .prosody import ProsodyError
+from .errors import SkippedUtterance
 
 
 def summarize(corpus, cache_dir=None):
@@ -14,7 +13,7 @@ def summarize(corpus, cache_dir=None):
     for utt in utterances:
         try:
             s, _ = load_or_build(corpus, utt, cache_dir)
-        except (MotionGapError, ProsodyError):
+        except SkippedUtterance:
             skipped += 1
             continue
         streams.append(s)

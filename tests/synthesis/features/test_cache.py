@@ -76,3 +76,24 @@ def test_default_cache_dir_is_under_var(setup, monkeypatch, tmp_path):
     monkeypatch.setenv("VPL_VAR", str(tmp_path / "v"))
     assert corpus_cache_dir(corpus).parent == tmp_path / "v" / "cache"
     assert corpus_cache_dir(corpus).name.startswith(corpus.metadata["corpus_id"])
+
+
+def test_a_skipped_utterance_is_cached_as_its_reason(setup, monkeypatch):
+    from synthesis.features import SkippedUtterance, SkippedUtteranceWarning, load_usable_streams
+
+    corpus, utt, cache_dir = setup
+    path = corpus.motion_path(utt, "MOCAP_rotated")
+    _, times, xyz = read_marker_file(path)
+    xyz[:, 41] = np.nan                                   # RBRO1 never seen
+    write_marker_file(path, times, xyz)
+    others = corpus.utterances()[1:3]
+    with pytest.warns(SkippedUtteranceWarning, match=f"skipped 1 utterance.*{path}: marker RBRO1"):
+        usable = load_usable_streams(corpus, [utt] + others, cache_dir)
+    assert [u.id for u, _ in usable] == [u.id for u in others]
+
+    def no_extraction(*args):
+        raise AssertionError("a cached skip must not be recomputed")
+
+    monkeypatch.setattr(cache, "extract_streams", no_extraction)
+    with pytest.raises(SkippedUtterance, match="marker RBRO1"):
+        load_streams(corpus, utt, cache_dir)
