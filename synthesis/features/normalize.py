@@ -81,3 +81,11 @@ def apply(normalizer, streams):
     for number, column in HEAD_FAPS.items():
         faps[:, number - 1] = out["head"][:, column] / AU
     return replace(streams, faps=faps, **out)
+
+
+def invert(normalizer, name, values):
+    """Map ``values`` (T, D) of stream ``name`` from the reference space back into the speaker's own,
+    e.g. motion a model synthesised in the normalised space, to animate that speaker."""
+    mean, std = normalizer.speaker.stats[name]
+    ref_mean, ref_std = normalizer.reference.stats[name]
+    return (np.asarray(values, float) - ref_mean) / ref_std * std + mean

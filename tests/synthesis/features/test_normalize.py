@@ -60,3 +60,14 @@ def test_fap_columns_follow_the_normalised_streams():
 def test_no_neutral_utterance_is_an_error():
     with pytest.raises(ValueError, match="at least one neutral utterance"):
         fit_normalizer([])
+
+
+def test_invert_maps_reference_values_back_to_the_speaker():
+    from synthesis.features.normalize import invert
+
+    rng = np.random.default_rng(4)
+    neutral = [fake_streams(rng, 100, 3.0, 2.0)]
+    norm = fit_normalizer(neutral)
+    out = norm.apply(neutral[0])
+    np.testing.assert_allclose(invert(norm, "head", out.head), neutral[0].head, atol=1e-12)
+    np.testing.assert_allclose(invert(norm, "eyebrow", out.eyebrow), neutral[0].eyebrow, atol=1e-12)
