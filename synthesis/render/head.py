@@ -34,7 +34,7 @@ MOUTH_HALF = 0.025      # half the mouth width (inner corners)
 EYE_X = 0.032           # pupils at x = +-EYE_X
 EYE_RADIUS = 0.0118
 LID_GAP = 0.0007        # eyelid shell radius over the eyeball's
-LID_OPEN = {"upper": np.radians(27.0), "lower": np.radians(-22.0)}
+LID_OPEN = {"upper": np.radians(31.0), "lower": np.radians(-24.0)}
 LID_CORNER = np.radians(-4.0)       # elevation of the eye corners
 LID_CORNER_AZ = np.radians(62.0)    # azimuth of the eye corners
 LID_SPAN = np.radians(150.0)        # each shell reaches this far from its edge round the eyeball
@@ -115,7 +115,7 @@ def _front_relief(x, y):
     t = np.clip((0.012 - y) / (0.012 + 0.036), 0, 1)        # 0 at the bridge, 1 at the tip
     height = 0.004 + 0.020 * t ** 1.3
     under = smoothstep((y + 0.050) / 0.014)                 # the underside returns to the lip
-    width = 0.0058 + 0.0055 * t ** 2
+    width = 0.0046 + 0.0048 * t ** 2
     d += height * under * _gauss(ax / width) * (y < 0.018) * smoothstep((0.018 - y) / 0.008)
     d += 0.0075 * _gauss((ax - 0.0135) / 0.0058) * _gauss((y + 0.041) / 0.0065)   # alae
     d -= 0.003 * _gauss((ax - 0.0105) / 0.004) * _gauss((y + 0.048) / 0.003)      # nostril shadows
@@ -396,7 +396,7 @@ def build_head():
 
     for side, sx in (("l", 1), ("r", -1)):
         base_z = _section(np.array(0.0), np.array(np.arcsin(np.clip(sx * EYE_X / 0.076, -1, 1))))[1]
-        centre = np.array([sx * EYE_X, 0.0, float(base_z) - 0.005 - EYE_RADIUS])
+        centre = np.array([sx * EYE_X, 0.0, float(base_z) - 0.0025 - EYE_RADIUS])
         Ve, Fe, Ce = _eyeball(centre)
         eyes[side] = (add(Ve, Fe, Ce, M_EYE, EYEBALL), centre)
         for upper in (True, False):
@@ -434,17 +434,24 @@ def build_head():
 
 
 def _carve_sockets(vertices, part, eyes):
-    """Push the skin behind each eye's globe, and open a cone-shaped socket round it."""
+    """Open the skin in an almond round each eye, just behind the eyelids and eyeball.
+
+    Outside the almond the skin stays in front of the eyelid shells, so only the opening (and the
+    lids when they close) shows; the polynomial smooth minimum blends the cut into the face.
+    """
     skin = np.nonzero(part == SKIN)[0]
     R = EYE_RADIUS + LID_GAP
     for _, centre in eyes.values():
-        r = np.linalg.norm(vertices[skin, :2] - centre[:2], axis=1)
-        socket = centre[2] - 0.0012 + np.where(r < R, np.sqrt(np.clip(R * R - r * r, 0, None)), 1.6 * (r - R))
+        d = vertices[skin, :2] - centre[:2]
+        r = np.hypot(d[:, 0], d[:, 1])
+        almond = np.hypot(d[:, 0] / (0.97 * R), d[:, 1] / (0.62 * R))
+        socket = (centre[2] + np.sqrt(np.clip(R * R - r * r, 0, None)) - 0.0008
+                  + 0.08 * smoothstep((almond - 1) / 0.8))
         z = vertices[skin, 2]
         k = 0.003  # polynomial smooth minimum
         h = np.clip(0.5 + 0.5 * (socket - z) / k, 0, 1)
         smin = socket * (1 - h) + z * h - k * h * (1 - h)
-        near = (r < 0.04) & (z > centre[2] - 0.015)
+        near = (r < 0.05) & (z > centre[2] - 0.02)
         vertices[skin[near], 2] = smin[near]
 
 

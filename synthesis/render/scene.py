@@ -9,7 +9,7 @@ import numpy as np
 from .gl import GL, pyrender
 
 CAMERA_POSITION = np.array([0.0, -0.035, 0.80])
-CAMERA_YFOV = np.radians(27.0)
+CAMERA_YFOV = np.radians(25.0)
 BACKGROUND = (0.30, 0.33, 0.38)
 
 _RENDERER = None  # the process's one renderer, made on first use
