@@ -1,4 +1,5 @@
 """Storing one answer exactly once: validation, idempotency and the attention-check verdict."""
+import json
 import math
 import uuid
 
@@ -47,6 +48,8 @@ def _clean(trial, payload, config):
     log = payload.get("log", [])
     if not isinstance(log, list) or len(log) > MAX_LOG_EVENTS:
         raise AnswerError(400, f"log: must be a list of at most {MAX_LOG_EVENTS} events")
+    if "\\u0000" in json.dumps(log):  # PostgreSQL's jsonb cannot store NUL characters
+        raise AnswerError(400, "log: must not contain NUL characters")
     fields = {"key": key, "playback_failed": failed, "played_to_end": played, "log": log, **times}
     if failed:
         return fields

@@ -4,6 +4,7 @@ A rater's whole trial list is written when the rater starts, so resume, audit an
 exactly what the rater saw. Answers are unique per trial and per idempotency key, so a retried or
 repeated submit can never store a second answer.
 """
+from django.core.exceptions import ValidationError
 from django.db import models
 from django.utils import timezone
 
@@ -51,6 +52,14 @@ class Study(models.Model):
 
     def __str__(self):
         return self.slug
+
+    def clean(self):
+        from .designs import full_config
+
+        try:
+            full_config(self.kind, self.config)
+        except (ValueError, TypeError) as error:
+            raise ValidationError({"config": str(error)}) from None
 
 
 class Invite(models.Model):

@@ -7,7 +7,7 @@ import json
 import re
 from datetime import timedelta
 
-from django.http import JsonResponse
+from django.http import Http404, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.utils import timezone
@@ -20,7 +20,9 @@ from .assignment import StudyFull, admit, next_trial, progress, study_config
 from .models import BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, RATING, TRIALS, Invite, Rater, Study
 from .ratelimit import allow_entry
 
-PLATFORM_ID = re.compile(r"^[A-Za-z0-9_.-]{1,128}$")
+PLATFORM_ID = re.compile(r"[A-Za-z0-9_.-]{1,128}")
+# Every id this site hands out (opaque_id): anything else is answered 404 before reaching the database.
+OPAQUE_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
 PLATFORM_PARAMS = ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID")
 
 
@@ -32,10 +34,11 @@ def _external_id(request, study):
     """The person behind this link hit, or (None, message) when the link cannot admit anyone."""
     for name in PLATFORM_PARAMS:
         value = request.GET.get(name, "")
-        if value and not PLATFORM_ID.match(value):
+        if value and not PLATFORM_ID.fullmatch(value):
             return None, f"{name} must be 1-128 letters, digits, '.', '_' or '-'"
     if "invite" in request.GET:
-        invite = Invite.objects.filter(study=study, token=request.GET["invite"][:64]).first()
+        token = request.GET["invite"]
+        invite = Invite.objects.filter(study=study, token=token).first() if OPAQUE_ID.fullmatch(token) else None
         if invite is None:
             return None, "this invitation is not valid for this study"
         return f"invite:{invite.token}", None
@@ -51,7 +54,7 @@ def _external_id(request, study):
 
 @require_GET
 def study_entry(request, code):
-    study = Study.objects.filter(code=code[:64], active=True).first()
+    study = Study.objects.filter(code=code, active=True).first() if OPAQUE_ID.fullmatch(code) else None
     if study is None:
         return refuse(request, 404, "There is no open study at this address.")
     if not allow_entry(request):
@@ -70,7 +73,9 @@ def study_entry(request, code):
 
 
 def _rater(token):
-    return get_object_or_404(Rater.objects.select_related("study"), token=token[:64])
+    if not OPAQUE_ID.fullmatch(token):
+        raise Http404("no such rater")
+    return get_object_or_404(Rater.objects.select_related("study"), token=token)
 
 
 def _trial_context(rater, trial, config):
@@ -162,14 +167,20 @@ def rater_continue(request, token):
     return _step(token, BREAK, resume)
 
 
+def _refuse_constant(name):
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
 @require_POST
 def rater_answer(request, token, trial_id):
     try:
-        payload = json.loads(request.body or b"null")
+        payload = json.loads(request.body or b"null", parse_constant=_refuse_constant)
     except (ValueError, UnicodeDecodeError):
         return JsonResponse({"ok": False, "error": "the body is not valid JSON"}, status=400)
+    if not (OPAQUE_ID.fullmatch(token) and OPAQUE_ID.fullmatch(trial_id)):
+        return JsonResponse({"ok": False, "error": "no such trial for this rater"}, status=404)
     try:
-        status, body = submit(token[:64], trial_id[:64], payload)
+        status, body = submit(token, trial_id, payload)
     except AnswerError as error:
         return JsonResponse({"ok": False, "error": str(error)}, status=error.status)
     return JsonResponse(body, status=status)

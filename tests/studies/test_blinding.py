@@ -1,0 +1,77 @@
+"""Nothing a rater can see names a condition: every page, answer reply, script, style and media header."""
+import re
+
+from django.contrib.staticfiles import finders
+
+from evalsite.studies.models import Response
+from evalsite.studies.simulate import ClientDriver, EffectModel, run_rater
+from stimuli.models import CONDITIONS
+
+import numpy as np
+
+# Condition codes and labels, and the stimulus attributes that would give a condition away.
+FORBIDDEN = sorted({code for code, _ in CONDITIONS} | {label for _, label in CONDITIONS}
+                   | {code.replace("_", " ") for code, _ in CONDITIONS} | {"jdbn", "mismatch", "training"})
+PATTERN = re.compile("|".join(re.escape(word) for word in FORBIDDEN), re.I)
+
+
+class RecordingDriver(ClientDriver):
+    """The in-process client, keeping every body and header a rater's browser would receive."""
+
+    def __init__(self):
+        super().__init__()
+        self.seen = []
+
+    def _keep(self, result):
+        self.seen.append(result[1])
+        return result
+
+    def get(self, path):
+        return self._keep(super().get(path))
+
+    def post_form(self, path, data):
+        return self._keep(super().post_form(path, data))
+
+    def post_json(self, path, body, csrf):
+        return self._keep(super().post_json(path, body, csrf))
+
+
+def leaks(text):
+    return sorted(set(m.group(0).lower() for m in PATTERN.finditer(text)))
+
+
+def test_the_forbidden_words_are_found_where_they_occur():
+    assert leaks("a jDBN-3 clip, No Head, no_eyebrow, the Original") == ["jdbn-3", "no head", "no_eyebrow", "original"]
+
+
+def run_study(study, pid):
+    driver = RecordingDriver()
+    conditions = dict(study.stimulus_set.stimuli.values_list("id", "condition"))
+    effect = EffectModel(lapse=0.5, playback_failure=0.1)
+    run = run_rater(driver, f"/s/{study.code}/", pid, effect, np.random.default_rng(0), conditions)
+    return run, driver.seen
+
+
+def test_no_condition_name_in_any_rater_visible_response(media_set, client):
+    from .factories import make_study
+
+    for kind in ("rating", "preference"):
+        options = {"stimuli_per_rater": 6} if kind == "rating" else {"allow_no_preference": True}
+        study = make_study(media_set, kind=kind, slug=f"blind-{kind}", **options)
+        run, seen = run_study(study, f"blind{kind}")
+        assert run.state == "done" and run.errors == []
+        assert Response.objects.filter(trial__rater__study=study).count() == len(run.answers)
+        pages = [text for text in seen if "<html" in text]
+        assert any('id="trial-data"' in p for p in pages) and any("completion-code" in p for p in pages)
+        for text in seen:
+            assert leaks(text) == [], text[:300]
+        # The media the pages point to: headers carry no file name or condition either.
+        for sid in re.findall(r'/m/([^"/]+)\.mp4', "".join(pages))[:4]:
+            media = client.get(f"/m/{sid}.mp4", headers={"range": "bytes=0-99"})
+            assert media.status_code == 206
+            assert leaks(str(dict(media.headers))) == []
+    for asset in ("studies/trial.js", "studies/studies.css"):
+        with open(finders.find(asset), encoding="utf-8") as f:
+            assert leaks(f.read()) == []
+    refusal = client.get(f"/s/{study.code}/")  # an incomplete link
+    assert refusal.status_code == 400 and leaks(refusal.content.decode()) == []

@@ -1,0 +1,80 @@
+"""The rater-facing surface under bad ids, values and parameters: always a 4xx, never a 500."""
+import json
+import uuid
+from urllib.parse import quote
+
+import numpy as np
+import pytest
+from django.test import Client
+from django.urls import reverse
+
+from evalsite.studies.assignment import next_trial
+from evalsite.studies.models import Response
+
+from .factories import enter, make_study, to_trials
+
+WEIRD = ["", "x" * 300, "\x00", "%00", "../../etc/passwd", "<script>", "' OR 1=1 --", "é🙂", "a/b", " ", "-1", "1e309"]
+
+
+def strings(rng, n):
+    out = list(WEIRD)
+    for _ in range(n):
+        out.append("".join(chr(int(c)) for c in rng.integers(1, 0x2FF, int(rng.integers(1, 40)))))
+    return out
+
+
+@pytest.fixture
+def rater(client, small_set):
+    study = make_study(small_set, practice=0)
+    _, rater = enter(client, study)
+    return to_trials(client, rater)
+
+
+def test_bad_ids_and_params_answer_4xx(client, rater):
+    rng = np.random.default_rng(0)
+    study_code, token, trial = rater.study.code, rater.token, next_trial(rater).pk
+    for s in strings(rng, 8):
+        for params in ({"PROLIFIC_PID": s}, {"invite": s}, {"STUDY_ID": s, "PROLIFIC_PID": "ok"}, {s: s}):
+            code = client.get(reverse("study_entry", args=[study_code]), params).status_code
+            assert code in (302, 400, 429), (params, code)
+        quoted = quote(s, safe="") or "x"
+        for path in (f"/s/{quoted}/", f"/r/{quoted}/", f"/r/{token}/t/{quoted}/answer", f"/r/{quoted}/t/{trial}/answer"):
+            for method in (client.get, client.post):
+                code = method(path).status_code
+                assert 400 <= code < 500, (method.__name__, path, code)
+    for action in ("rater_consent", "rater_start", "rater_continue", "rater_answer"):
+        args = [token, trial] if action == "rater_answer" else [token]
+        assert client.get(reverse(action, args=args)).status_code == 405
+
+
+def test_bad_answer_bodies_answer_4xx_and_store_nothing(client, rater):
+    rng = np.random.default_rng(1)
+    trial = next_trial(rater)
+    url = reverse("rater_answer", args=[rater.token, trial.pk])
+    key = str(uuid.uuid4())
+    bodies = [b"", b"{", b"[]", b"null", b"42", b'"x"', b"NaN", b'{"key": NaN}', b"\xff\xfe", b'{"score": Infinity}']
+    values = [None, True, -1, 5.0001, 1e308, "2", [], {}, "\x00", -0.0001, float("-inf")]
+    payloads = [{"key": key, "played_to_end": True, "score": v} for v in values]
+    payloads += [{"key": v, "played_to_end": True, "score": 2} for v in values]
+    payloads += [{"key": key, "played_to_end": True, "score": 2, "log": v} for v in ["x", {}, [{"m": "\x00"}], [{}] * 501]]
+    payloads += [{"key": key, "played_to_end": True, "score": 2, "response_time_ms": v} for v in values[1:]]
+    payloads += [{"key": key, "played_to_end": v, "score": 2} for v in values]
+    payloads += [{"key": key, "played_to_end": True, "side": "left"}]
+    for _ in range(20):
+        payloads.append({k: values[int(rng.integers(len(values)))] for k in ("key", "played_to_end", "score", "playback_failed")})
+    for body in bodies + [json.dumps(p, allow_nan=True).encode() for p in payloads]:
+        r = client.post(url, body, content_type="application/json")
+        assert r.status_code in (400, 201), (body[:80], r.status_code)
+        if r.status_code == 201:  # a random payload that happened to be a valid playback failure
+            Response.objects.filter(trial=trial).delete()
+            rater.refresh_from_db()
+    assert not Response.objects.filter(trial=trial, playback_failed=False).exists()
+
+
+def test_csrf_failure_and_errors_show_no_stack_trace(small_set, settings):
+    settings.DEBUG = False
+    browser = Client(enforce_csrf_checks=True)
+    study = make_study(small_set)
+    _, rater = enter(browser, study)
+    r = browser.post(reverse("rater_consent", args=[rater.token]), {"agree": "yes"})
+    assert r.status_code == 403 and b"Traceback" not in r.content
