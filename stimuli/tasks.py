@@ -1,0 +1,167 @@
+"""The work a stimulus build sends to its process pool or Dask workers: plain Python, no Django.
+
+Each task takes JSON-able arguments and returns a dict, so it runs the same in a spawned process,
+on a Dask worker (sharing the file system) or inline. Nothing here touches the database: the
+parent registers results as they arrive.
+"""
+import hashlib
+import os
+import secrets
+import shutil
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from synthesis.evaluate.splits import train_test_split
+
+NEUTRAL = "neu"
+KEY_FPS = 10
+# Condition names and labels that must never appear in a file a rater receives.
+BLIND_WORDS = ("original", "no_eyebrow", "no_head", "separate", "only_head", "jdbn", "eyebrow", "condition")
+
+
+def sha256_file(path):
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def partial_path(final):
+    """A hidden temporary name in the final file's folder (same file system, so the rename is atomic),
+    keeping the suffix that says the format."""
+    final = Path(final)
+    return final.with_name(f".{final.stem}.{secrets.token_hex(4)}.partial{final.suffix}")
+
+
+def publish(partial, final):
+    """Flush ``partial`` to disk, then move it over ``final`` in one step, readable by a front web server
+    (temporary files are created private)."""
+    with open(partial, "rb") as f:
+        os.fsync(f.fileno())
+    os.chmod(partial, 0o644)
+    os.replace(partial, final)
+
+
+def split_streams(corpus, speaker, seed, part):
+    """Streams of one side ("train" or "test") of the speaker's seeded split, with the utterances."""
+    from synthesis.features import load_streams
+
+    train, test = train_test_split(corpus.utterances(speaker=speaker, with_motion=True), seed, speaker)
+    utts = train if part == "train" else test
+    return utts, [load_streams(corpus, u) for u in utts]
+
+
+def speaker_normalizer(corpus, speaker, seed):
+    """Fitted on the neutral utterances of the speaker's training split (no test data is used)."""
+    from synthesis.features import load_streams
+    from synthesis.features.normalize import fit_normalizer
+
+    train, _ = train_test_split(corpus.utterances(speaker=speaker, with_motion=True), seed, speaker)
+    neutral = [u for u in train if u.emotion == NEUTRAL]
+    if not neutral:
+        raise ValueError(f"{corpus.root}: speaker {speaker} has no neutral ('{NEUTRAL}') utterance in its "
+                         "training split, which speaker normalisation needs")
+    return fit_normalizer([load_streams(corpus, u) for u in neutral])
+
+
+def train_model(corpus_root, name, speaker, normalized, seed, options, path):
+    """Fit ``name`` on the speaker's training split (normalised when asked) and save it to ``path``."""
+    from synthesis.corpus import open_corpus
+    from synthesis.models import make_model
+
+    corpus = open_corpus(corpus_root)
+    with threadpool_limits(1):
+        utts, streams = split_streams(corpus, speaker, seed, "train")
+        if normalized:
+            normalizer = speaker_normalizer(corpus, speaker, seed)
+            streams = [normalizer.apply(s) for s in streams]
+        model = make_model(name, seed=seed, **options)
+        model.fit(streams)
+    model.save(path, metadata={
+        "corpus_id": corpus.metadata.get("corpus_id"), "speaker": speaker, "normalized": bool(normalized),
+        "split_seed": int(seed), "train_utterances": [u.id for u in utts],
+    })
+    return {"path": str(path), "checksum": sha256_file(path)}
+
+
+def synthesized_motion(corpus, streams, job):
+    """{model name: (head (T, 3), eyebrow (T, 6))}, smoothed through 10 fps keyframes (Section V)."""
+    from synthesis.features.normalize import invert
+    from synthesis.models import load_model
+    from synthesis.smoothing import smooth_eyebrow, smooth_head
+
+    if not job["model_path"]:
+        return {}
+    model = load_model(job["model_path"])
+    if job["normalized"]:
+        # Speech goes into the shared normalised space, the motion comes back into this speaker's.
+        normalizer = speaker_normalizer(corpus, job["speaker"], job["seed"])
+        head, eyebrow = model.synthesize(normalizer.apply(streams).speech)
+        head, eyebrow = invert(normalizer, "head", head), invert(normalizer, "eyebrow", eyebrow)
+    else:
+        head, eyebrow = model.synthesize(streams.speech)
+    fps = streams.fps
+    return {job["model"]: (smooth_head(head, fps, KEY_FPS, fps), smooth_eyebrow(eyebrow, fps, KEY_FPS, fps))}
+
+
+def probe(path):
+    """(duration in seconds) of a finished video, refusing one whose metadata could unblind a rater."""
+    import ffmpeg
+
+    info = ffmpeg.probe(str(path))
+    kinds = sorted(s["codec_type"] for s in info["streams"])
+    if kinds != ["audio", "video"]:
+        raise ValueError(f"{path}: expected one video and one audio stream, found {kinds}")
+    tags = [info["format"].get("tags", {})] + [s.get("tags", {}) for s in info["streams"]]
+    text = " ".join(f"{k} {v}" for t in tags for k, v in t.items()).lower()
+    leaks = [w for w in BLIND_WORDS if w in text]
+    if leaks:
+        raise ValueError(f"{path}: media metadata names {leaks}; the renderer must strip it")
+    return float(info["format"]["duration"])
+
+
+def render_stimulus(job):
+    """Compose the condition's FAPs, render the video and write the .fap file, both atomically.
+
+    ``job`` keys: corpus_root, speaker, utterance, condition, model, model_path, normalized, seed,
+    fps, size, stimulus_id, video_path, fap_path. Returns id, checksum (sha256) and duration.
+    The renderer's own temporary files go to a per-stimulus folder, so a killed build's leftovers
+    are found and removed by the next one.
+    """
+    from synthesis.conditions import EYEBROW_COLUMNS, HEAD_COLUMNS, compose
+    from synthesis.corpus import open_corpus
+    from synthesis.features import load_streams
+    from synthesis.render import render_video, resample_faps, write_fap_file
+
+    corpus = open_corpus(job["corpus_root"])
+    utt = corpus.utterance(job["utterance"])
+    with threadpool_limits(1):
+        streams = load_streams(corpus, utt)
+        faps = compose(job["condition"], streams.faps, synthesized_motion(corpus, streams, job))
+    mask = streams.mask.copy()
+    mask[:, np.r_[HEAD_COLUMNS, EYEBROW_COLUMNS]] = True  # composed even where "still" (zero)
+    fap_path, video_path = Path(job["fap_path"]), Path(job["video_path"])
+    work = work_dir(video_path.parent, job["stimulus_id"])
+    fap_path.parent.mkdir(parents=True, exist_ok=True)
+    work.mkdir(parents=True, exist_ok=True)
+    partial_fap = partial_path(fap_path)
+    try:
+        info = render_video(faps, streams.fps, utt.wav_path, work / "video.mp4", size=tuple(job["size"]),
+                            video_fps=job["fps"])
+        duration = probe(work / "video.mp4")
+        at_video_rate = resample_faps(faps, streams.fps, job["fps"], info["frames"])
+        mask_at_video_rate = resample_faps(mask.astype(float), streams.fps, job["fps"], info["frames"]) > 0.5
+        write_fap_file(partial_fap, at_video_rate, mask_at_video_rate, job["fps"], job["stimulus_id"])
+        publish(partial_fap, fap_path)
+        publish(work / "video.mp4", video_path)
+    finally:
+        partial_fap.unlink(missing_ok=True)
+        shutil.rmtree(work, ignore_errors=True)
+    return {"id": job["stimulus_id"], "checksum": sha256_file(video_path), "duration": duration}
+
+
+def work_dir(folder, stimulus_id):
+    return Path(folder) / f".{stimulus_id}.partial.d"

@@ -1,0 +1,170 @@
+"""regenerate_stimuli as a subprocess on a tiny design: killed mid-run, resumed, repaired, and blind."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from urllib.parse import quote
+
+import pytest
+from django.db import connection
+
+from stimuli.design import CONDITIONS
+from stimuli.models import Stimulus, StimulusSet
+from stimuli.tasks import sha256_file
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[2]
+SET = "tiny"
+# 2 speakers (the tiny corpus has one female, one male) x 1 sentence x 3 conditions, + 2 mismatched.
+TINY = ["--design", "demo", "--set", SET, "--speakers", "2", "--any-gender", "--emotions", "any",
+        "--per-emotion", "1", "--conditions", "original,no_head,jdbn3", "--size", "160x120", "--fps", "10",
+        "--em-iterations", "3", "--seed", "5"]
+TOTAL = 8
+
+
+def database_url(db):
+    """The URL of the test database this process uses, so the command writes where the test reads."""
+    if db["ENGINE"].endswith("sqlite3"):
+        return f"sqlite:///{db['NAME']}"
+    auth = quote(db["USER"] or "") + (":" + quote(db["PASSWORD"]) if db["PASSWORD"] else "")
+    return f"postgres://{auth}@{db['HOST'] or 'localhost'}:{db['PORT'] or 5432}/{db['NAME']}"
+
+
+class Build:
+    def __init__(self, corpus, var):
+        self.media = var / "media"
+        self.videos = self.media / "stimuli"
+        self.env = {**os.environ, "VPL_VAR": str(var), "MEDIA_ROOT": str(self.media),
+                    "DATABASE_URL": database_url(connection.settings_dict), "VPL_ALLOW_INSECURE_KEY": "1",
+                    "DJANGO_SETTINGS_MODULE": "evalsite.settings", "PYOPENGL_PLATFORM": "egl"}
+        self.cmd = [sys.executable, "manage.py", "regenerate_stimuli", "--corpus", str(corpus), *TINY]
+
+    def start(self, *extra):
+        return subprocess.Popen([*self.cmd, *extra], cwd=ROOT, env=self.env, start_new_session=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    def run(self, *extra):
+        done = subprocess.run([*self.cmd, *extra], cwd=ROOT, env=self.env, capture_output=True, text=True,
+                              timeout=300)
+        assert done.returncode == 0, done.stdout + done.stderr
+        return done.stdout
+
+    def rows(self):
+        return {s.key: s for s in Stimulus.objects.filter(stimulus_set__name=SET)}
+
+
+def kill_after_first_video(build):
+    """Start a 2-process build and kill its whole process group once one video is registered."""
+    proc = build.start("--jobs", "2")
+    deadline = time.monotonic() + 240
+    while not build.rows():
+        assert proc.poll() is None, f"build ended before any video was registered:\n{proc.stdout.read()}"
+        assert time.monotonic() < deadline, "no video registered within 240 s"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return build.rows()
+
+
+@pytest.fixture(scope="module")
+def story(tiny_corpus, tmp_path_factory, django_db_setup, django_db_blocker):
+    """Kill, resume, rerun with --only-missing, damage two files and repair them; record what was seen."""
+    seen = {}
+    with django_db_blocker.unblock():
+        build = Build(tiny_corpus, tmp_path_factory.mktemp("var"))
+        seen["build"] = build
+        seen["at_kill"] = kill_after_first_video(build)
+        seen["resume_out"] = build.run("--jobs", "1")
+        seen["resumed"] = build.rows()
+        seen["noop_out"] = build.run("--only-missing")
+        seen["after_noop"] = build.rows()
+        damaged, deleted = sorted(seen["after_noop"].values(), key=lambda s: s.key)[:2]
+        with open(build.videos / damaged.file_name, "ab") as f:
+            f.write(b"\0")
+        (build.videos / deleted.file_name).unlink()
+        seen["damaged"] = {damaged.key, deleted.key}
+        seen["repair_out"] = build.run("--only-missing")
+        seen["repaired"] = build.rows()
+        yield seen
+        Stimulus.objects.filter(stimulus_set__name=SET).delete()
+        StimulusSet.objects.filter(name=SET).delete()
+
+
+def assert_intact(build, rows):
+    assert len(rows) == TOTAL
+    for row in rows.values():
+        assert row.file_name == f"{row.id}.mp4"
+        assert sha256_file(build.videos / row.file_name) == row.checksum, row.key
+    assert not list(build.videos.glob(".*partial*"))
+
+
+def test_killed_build_resumes_without_redoing_finished_videos(story):
+    at_kill, resumed = story["at_kill"], story["resumed"]
+    assert 1 <= len(at_kill) < TOTAL, "the kill must land mid-run"
+    assert_intact(story["build"], resumed)
+    for key, row in at_kill.items():
+        assert (resumed[key].id, resumed[key].checksum, resumed[key].rendered) == (row.id, row.checksum, row.rendered)
+    assert f"{TOTAL - len(at_kill)} rendered, {len(at_kill)} kept" in story["resume_out"]
+
+
+def test_only_missing_keeps_verified_videos_and_rerenders_damaged_ones(story):
+    resumed, after_noop, repaired = story["resumed"], story["after_noop"], story["repaired"]
+    assert "0 rendered" in story["noop_out"]
+    assert {k: (r.id, r.rendered) for k, r in after_noop.items()} == {k: (r.id, r.rendered) for k, r in resumed.items()}
+    assert "2 rendered" in story["repair_out"]
+    assert_intact(story["build"], repaired)
+    assert {k: r.id for k, r in repaired.items()} == {k: r.id for k, r in resumed.items()}
+    redone = {k for k in repaired if repaired[k].rendered != resumed[k].rendered}
+    assert redone == story["damaged"]
+
+
+def test_design_is_complete_and_mismatched_rows_name_the_other_speaker(story):
+    rows = list(story["repaired"].values())
+    speakers = sorted({r.speaker for r in rows})
+    assert len(speakers) == 2
+    matched = [r for r in rows if not r.mismatched]
+    assert sorted((r.speaker, r.condition) for r in matched) == sorted(
+        (s, c) for s in speakers for c in ("original", "no_head", "jdbn3"))
+    crossed = [r for r in rows if r.mismatched]
+    assert sorted((r.speaker, r.training_speaker) for r in crossed) == [(speakers[0], speakers[1]),
+                                                                        (speakers[1], speakers[0])]
+    assert all(r.condition == "jdbn3" and r.model_checksum for r in crossed)
+    assert all(r.model_checksum == "" for r in matched if r.condition != "jdbn3")
+    assert all(r.duration > 0.5 and r.seed == 5 for r in rows)
+
+
+def probe_text(path):
+    out = subprocess.run(["ffprobe", "-v", "error", "-show_format", "-show_streams", "-of", "json", str(path)],
+                         check=True, capture_output=True, text=True).stdout
+    info = json.loads(out)
+    tags = [info["format"].get("tags", {})] + [s.get("tags", {}) for s in info["streams"]]
+    return " ".join(f"{k}={v}" for t in tags for k, v in t.items()).lower() + " " + info["format"]["filename"].lower()
+
+
+def test_no_file_name_or_media_metadata_names_a_condition(story):
+    build, rows = story["build"], story["repaired"]
+    served = sorted(p.name for p in build.videos.iterdir())
+    assert served == sorted(r.file_name for r in rows.values())
+    for name in served:
+        text = probe_text(build.videos / name)
+        assert not [c for c in CONDITIONS if c in text], text
+        assert "jdbn" not in text and "separate" not in text
+
+
+def test_manifest_and_fap_files_stay_out_of_the_served_folder(story):
+    build, rows = story["build"], story["repaired"]
+    manifest = json.loads((build.media / "manifests" / f"{SET}.json").read_text())
+    assert not (build.videos / "manifests").exists()
+    assert manifest["corpus"]["synthetic"] is True and manifest["corpus"]["label"].startswith("synthetic")
+    by_id = {s["id"]: s for s in manifest["stimuli"]}
+    assert set(by_id) == {r.id for r in rows.values()}
+    for row in rows.values():
+        entry = by_id[row.id]
+        assert (entry["condition"], entry["sha256"], entry["training_speaker"]) == (
+            row.condition, row.checksum, row.training_speaker)
+        fap = build.media / "fap" / SET / f"{row.id}.fap"
+        assert fap.read_text().split()[0] == "2.1"
+    assert {m["sha256"] for m in manifest["models"]} == {r.model_checksum for r in rows.values() if r.model_checksum}
