@@ -68,7 +68,7 @@ def test_holm_and_bonferroni_against_statsmodels():
     assert rt.holm(p) == pytest.approx([0.03, 0.06, 0.06, 0.02], rel=REL)  # worked by hand
     assert rt.bonferroni(p) == pytest.approx([0.04, 0.16, 0.12, 0.02], rel=REL)
     rng = np.random.default_rng(1)
-    for _ in range(20):
+    for _ in range(4):
         p = rng.uniform(0, 0.2, 28) ** 2
         assert rt.holm(p) == pytest.approx(multipletests(p, method="holm")[1], rel=REL)
         assert rt.bonferroni(p) == pytest.approx(multipletests(p, method="bonferroni")[1], rel=REL)

@@ -1,0 +1,74 @@
+"""Staff-only study reports: the page, and downloads of everything build_report wrote.
+
+A report is built once per exported data: its folder is named by the SHA-256 of the tidy tables, so new
+answers give a new report and a reload of unchanged data reuses the old one.
+"""
+import hashlib
+import json
+import re
+
+from django.conf import settings
+from django.http import FileResponse, Http404
+from django.shortcuts import get_object_or_404, render
+from django.urls import reverse
+
+from evalsite.lib import staff_required
+from evalsite.studies.export import preferences_frame, ratings_frame
+from evalsite.studies.models import RATING, Study
+
+from .report import build_report
+
+SIMULATED_RATER = re.compile(r"(^|:)sim-")
+
+
+def study_label(study):
+    """(label, synthetic): the corpus, and whether the corpus or any rater is synthetic or simulated."""
+    stimulus_set = study.stimulus_set
+    simulated = sum(1 for e in study.raters.values_list("external_id", flat=True) if SIMULATED_RATER.search(e))
+    parts = [f"{'synthetic corpus ' if stimulus_set.corpus_synthetic else ''}{stimulus_set.corpus_id}"]
+    if simulated:
+        parts.append(f"{simulated} simulated raters")
+    return ", ".join(parts), bool(stimulus_set.corpus_synthetic or simulated)
+
+
+def study_report_dir(study):
+    """Build the study's report if its data changed; return the folder, or None when nothing is answered."""
+    frame = ratings_frame(study) if study.kind == RATING else preferences_frame(study)
+    if not len(frame):
+        return None
+    label, synthetic = study_label(study)
+    digest = hashlib.sha256(frame.to_csv(index=False).encode() + label.encode()).hexdigest()[:20]
+    out = settings.VAR_DIR / "reports" / study.slug / digest
+    if not (out / "report_context.json").exists():
+        data = {"ratings_df": frame} if study.kind == RATING else {"preferences_df": frame}
+        build_report(out_dir=out, label=label, synthetic=synthetic, seed=study.seed, **data)
+    return out
+
+
+def _downloads(study, out):
+    names = ["report.html", "report.pdf", "results.json", "tables.zip"]
+    names += sorted(p.relative_to(out).as_posix() for p in (out / "plots").iterdir())
+    return [{"name": n, "url": reverse("analysis_download", args=[study.slug, n])} for n in names]
+
+
+@staff_required
+def study_report(request, slug):
+    study = get_object_or_404(Study, slug=slug)
+    out = study_report_dir(study)
+    if out is None:
+        return render(request, "analysis/no_data.html", {"study": study}, status=404)
+    context = json.loads((out / "report_context.json").read_text())
+    return render(request, "analysis/study_report.html",
+                  {**context, "study_name": study.title, "downloads": _downloads(study, out)})
+
+
+@staff_required
+def download(request, slug, name):
+    study = get_object_or_404(Study, slug=slug)
+    out = study_report_dir(study)
+    if out is None:
+        raise Http404("no answers yet")
+    path = (out / name).resolve()
+    if out.resolve() not in path.parents or not path.is_file() or path.name == "report_context.json":
+        raise Http404("no such report file")
+    return FileResponse(open(path, "rb"), as_attachment=True, filename=path.name)

@@ -1,0 +1,56 @@
+"""The study report page (evalsite.analysis.views): staff only, built from the study's export, downloads."""
+import json
+
+import pytest
+from django.contrib.auth.models import User
+from django.urls import reverse
+
+from evalsite.studies.simulate import simulate
+from tests.studies.factories import make_stimulus_set, make_study
+
+
+@pytest.fixture
+def study(db, settings, tmp_path):
+    settings.VAR_DIR = tmp_path
+    return make_study(make_stimulus_set("report-set", speakers=2, sentences=2), kind="rating")
+
+
+def staff(client):
+    client.force_login(User.objects.create(username="staff", is_staff=True))
+    return client
+
+
+def test_anonymous_is_redirected_to_login_and_non_staff_refused(client, study):
+    url = reverse("analysis_report", args=[study.slug])
+    response = client.get(url)
+    assert response.status_code == 302 and response["Location"].startswith("/admin/login/")
+    client.force_login(User.objects.create(username="rater"))
+    response = client.get(url)
+    assert response.status_code == 302 and "SYNTHETIC" not in response.content.decode()
+    assert client.get(reverse("analysis_download", args=[study.slug, "results.json"])).status_code == 302
+
+
+def test_no_answers_yet(client, study):
+    response = staff(client).get(reverse("analysis_report", args=[study.slug]))
+    assert response.status_code == 404 and "No answers yet" in response.content.decode()
+
+
+def test_report_from_simulated_raters_with_downloads(client, study, tmp_path):
+    runs = simulate(study, 3, seed=1)
+    assert all(not run.errors for run in runs)
+    staff(client)
+    response = client.get(reverse("analysis_report", args=[study.slug]))
+    page = response.content.decode()
+    assert response.status_code == 200
+    assert "SYNTHETIC DATA" in page and "3 simulated raters" in page and "synthetic corpus synthetic-test" in page
+    assert "One-way ANOVA of score by condition: F[7, " in page and page.count("<svg") >= 3
+    results = json.loads(b"".join(client.get(reverse("analysis_download", args=[study.slug, "results.json"]))
+                                  .streaming_content))
+    assert results["meta"]["synthetic"] is True and results["all_raters"]["ratings"]["n_raters"] == 3
+    pdf = client.get(reverse("analysis_download", args=[study.slug, "report.pdf"]))
+    assert pdf.status_code == 200 and b"".join(pdf.streaming_content).startswith(b"%PDF")
+    assert 'attachment; filename="report.pdf"' in pdf["Content-Disposition"]
+    for bad in ("../../../etc/passwd", "report_context.json", "nothing.csv"):
+        assert client.get(reverse("analysis_download", args=[study.slug, bad])).status_code == 404
+    client.get(reverse("analysis_report", args=[study.slug]))
+    assert len(list((tmp_path / "reports" / study.slug).iterdir())) == 1  # unchanged data: built once
