@@ -19,6 +19,7 @@ from threadpoolctl import threadpool_limits
 
 from synthesis.evaluate.metrics import original_metrics, synthesis_metrics
 from synthesis.evaluate.splits import train_test_split
+from synthesis.streams import N_FAPS, Streams
 
 MODELS = ("separate", "jdbn1", "jdbn2", "jdbn3")
 ORIGINAL = "original"
@@ -66,6 +67,34 @@ def _split(corpus, speaker, seed):
     return train_test_split(corpus.utterances(speaker=speaker, with_motion=True), seed, speaker)
 
 
+# (corpus root, feature cache, utterance id) -> (speech, head, eyebrow, fps), or the reason it was skipped.
+# Table III reads every test utterance once per trained model; the feature cache checks source-file
+# digests on every read, so a worker process keeps the three streams it scores (72 kB per utterance).
+_MEMO = {}
+
+
+def _load_motion_streams(corpus, utt, feature_cache):
+    """Streams with the speech, head and eyebrow of ``utt`` (FAPs zeroed: no metric reads them), or a
+    string saying why its features could not be extracted."""
+    from synthesis.features import load_streams
+    from synthesis.features.gaps import MotionGapError
+    from synthesis.features.prosody import ProsodyError
+
+    key = (str(corpus.root), str(feature_cache), utt.id)
+    if key not in _MEMO:
+        try:
+            s = load_streams(corpus, utt, feature_cache)
+            _MEMO[key] = (s.speech, s.head, s.eyebrow, s.fps)
+        except (MotionGapError, ProsodyError) as exc:
+            _MEMO[key] = str(exc)
+    entry = _MEMO[key]
+    if isinstance(entry, str):
+        return entry
+    speech, head, eyebrow, fps = entry
+    T = len(speech)
+    return Streams(utt.id, speech, head, eyebrow, np.zeros((T, N_FAPS)), np.zeros((T, N_FAPS), bool), fps=fps)
+
+
 class _SpeakerData:
     """Streams of each speaker's split, normalised per speaker when asked (Table III).
 
@@ -78,18 +107,14 @@ class _SpeakerData:
         self.skipped = {}
 
     def streams(self, utterances):
-        from synthesis.features import load_streams
-        from synthesis.features.gaps import MotionGapError
-        from synthesis.features.prosody import ProsodyError
-
         kept, streams = [], []
         for utt in utterances:
-            try:
-                streams.append(load_streams(self.corpus, utt, self.feature_cache))
-            except (MotionGapError, ProsodyError) as exc:
-                self.skipped[utt.id] = str(exc)
+            loaded = _load_motion_streams(self.corpus, utt, self.feature_cache)
+            if isinstance(loaded, str):
+                self.skipped[utt.id] = loaded
                 continue
             kept.append(utt)
+            streams.append(loaded)
         return kept, streams
 
     def get(self, speaker, part):
@@ -111,6 +136,17 @@ class _SpeakerData:
         return fit_normalizer(neutral)
 
 
+_CORPORA = {}
+
+
+def _open(corpus_root):
+    from synthesis.corpus import open_corpus
+
+    if corpus_root not in _CORPORA:
+        _CORPORA[corpus_root] = open_corpus(corpus_root)
+    return _CORPORA[corpus_root]
+
+
 def run_task(corpus_root, config, feature_cache=None):
     """Run one config; return ``{"config", "hash", "rows", "skipped", "n_parameters", "timing"}``.
 
@@ -118,9 +154,7 @@ def run_task(corpus_root, config, feature_cache=None):
     BLAS runs on one thread: results do not depend on the pool layout, and small matrices do not
     stall when the other core is busy.
     """
-    from synthesis.corpus import open_corpus
-
-    corpus = open_corpus(corpus_root)
+    corpus = _open(corpus_root)
     with threadpool_limits(1):
         data = _SpeakerData(corpus, config["seed"], config["normalize"], feature_cache)
         if config["model"] == ORIGINAL:

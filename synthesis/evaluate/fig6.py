@@ -127,6 +127,11 @@ def fig6(run, speaker=DEFAULT_SPEAKER, grid=None, models=SWEEP_MODELS, quick=Fal
              _states_text({"n_states": None, "n_head": None, "n_eyebrow": None, **paper.FIG6_OPTIMA[m]})]
             for m in models if m in best]
     lines += markdown_table(["Model", "Best here", "CCA_he mean (std)", "Paper's choice (IEMOCAP)"], rows)
+    if {"jdbn2", "jdbn3"} & set(models):
+        lines += ["", "Note: a one-chain model's head (3-D) and eyebrow (6-D) are linear images of the same "
+                  "state posterior, whose centred values span n - 1 dimensions; with n <= 9 states the two "
+                  "spans must intersect (3 + 6 > n - 1), so CCA_he is 1 by construction there and the "
+                  "choice by CCA_he favours few states."]
     lines += ["", "![Fig. 6](fig6.png)", "", "All points:", ""]
     lines += markdown_table(["Model", "States", "Param#", "CCA_he mean (std)"],
                             [[paper.MODEL_LABELS[p["model"]], _states_text(p), p["n_parameters"],
