@@ -42,11 +42,11 @@ def _calibrate(args):
     from .calibration import format_table, original_row, per_speaker_table
 
     corpus = open_corpus(args.corpus)
-    row = original_row(corpus, jobs=args.jobs, dask=args.dask)
-    n = row["head_eyebrow"][2]
+    summary, rows = original_row(corpus, jobs=args.jobs, dask=args.dask)
+    n = len(rows)
     print(f"Table I, Original row: {corpus.label} ({len(corpus.speakers())} speakers, {n} utterances) "
           "vs IEMOCAP as reported in the paper")
-    print(format_table(row, corpus.label))
+    print(format_table(summary, corpus.label))
     if args.markdown:
         meta = corpus.metadata
         args.markdown.write_text(
@@ -58,6 +58,6 @@ def _calibrate(args):
             "computed here.\n\n"
             "First canonical correlation per utterance (features from `synthesis.features`), mean (std) "
             "per speaker, averaged over speakers.\n\n"
-            + format_table(row, corpus.label, markdown=True)
-            + "\n\nPer speaker (means):\n\n" + per_speaker_table(row) + "\n")
+            + format_table(summary, corpus.label, markdown=True)
+            + "\n\nPer speaker, mean (std):\n\n" + per_speaker_table(rows) + "\n")
         print(f"wrote {args.markdown}")

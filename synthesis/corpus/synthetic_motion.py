@@ -76,7 +76,8 @@ class MotionStyle:
     brow_shape: tuple       # relative raise of the 4 brow markers, inner to outer
     energy_weight: float    # share of energy (vs F0) in the drive
     event_weight: float     # weight of accent events in the drive
-    speech: float           # weight of the prosody-driven response
+    speech: float           # weight of the prosody-driven response of the head
+    brow_speech: float      # weight of the prosody-driven response of the eyebrows
     gesture: float          # weight of the speech-independent gesture process shared by head and brows
     noise: float            # weight of private noise
     blink_rate: float       # per second
@@ -94,9 +95,10 @@ def draw_style(rng):
         brow_shape=tuple(np.round(rng.uniform([0.9, 1.0, 0.8, 0.5], [1.2, 1.2, 1.0, 0.8]), 3)),
         energy_weight=rng.uniform(0.2, 0.4),
         event_weight=rng.uniform(0.3, 0.6),
-        speech=rng.uniform(0.9, 1.1),
-        gesture=rng.uniform(0.35, 0.5),
-        noise=rng.uniform(0.25, 0.35),
+        speech=rng.uniform(0.6, 0.8),
+        brow_speech=rng.uniform(0.28, 0.42),
+        gesture=rng.uniform(0.6, 0.8),
+        noise=rng.uniform(0.4, 0.5),
         blink_rate=rng.uniform(0.2, 0.45),
         jaw_gain=rng.uniform(7.0, 11.0),
     )
@@ -141,7 +143,7 @@ def speaking_motion(rng, style, emotion, f0, rms, posture):
     n = len(f0)
     amp, coupling, smile_mm, brow_mm, blink_factor = EMOTION_MOTION[emotion]
     # Per-utterance variation in how tightly motion follows speech (spreads the per-utterance CCA).
-    coupling = coupling * rng.uniform(0.75, 1.2)
+    coupling = coupling * rng.lognormal(0.0, 0.5)
     fz = standardise(12 * np.log2(f0 / np.median(f0)))
     level = 20 * np.log10(rms + 1.0)
     ez = standardise(np.maximum(level, np.percentile(level, 95) - 40))
@@ -167,7 +169,9 @@ def speaking_motion(rng, style, emotion, f0, rms, posture):
     head[:, 5] += 0.4 * (head[:, 0] - posture[0])        # leaning in with the nod
 
     brow_speech = standardise(smooth(delay(drive, style.brow_lag), style.brow_tau))
-    value = speech_w * brow_speech + style.gesture * gesture + noise_w * ou(rng, n, 0.35)
+    brow_coupling = coupling * rng.lognormal(0.0, 0.45)
+    value = (style.brow_speech * brow_coupling * brow_speech + style.gesture * gesture
+             + 0.7 * noise_w * ou(rng, n, 0.35))
     raise_ = amp * style.brow_gain * value
     shape = np.array(style.brow_shape * 2)
     asym = 1 + 0.05 * ou(rng, n, 1.0, size=(8,))

@@ -39,8 +39,8 @@ _REMARKS = ["I can't believe it", "that is wonderful", "this is not fair", "I do
 
 
 def sentence(rng):
-    """One turn's text from the word bank: a few clauses, about 2 to 28 words. Returns str."""
-    target = int(np.clip(round(rng.lognormal(np.log(7.5), 0.55)), 2, 28))
+    """One turn's text from the word bank: a few clauses, about 2 to 20 words. Returns str."""
+    target = int(np.clip(round(rng.lognormal(np.log(5.5), 0.55)), 2, 20))
     clauses = []
     words = 0
     while words < target:
@@ -130,17 +130,36 @@ def espeak_version():
     return out.split("Data at")[0].replace("eSpeak NG text-to-speech:", "").strip()
 
 
-def speak(ssml_text, voice, sample_rate):
-    """Synthesise SSML with espeak-ng and resample. Returns int16 samples (N,) at ``sample_rate``."""
-    if shutil.which("espeak-ng") is None:
-        raise RuntimeError("espeak-ng is not installed (Debian package espeak-ng)")
+def _espeak(ssml_text, voice):
     proc = subprocess.run(["espeak-ng", "-v", voice, "-m", "--stdout"], input=ssml_text.encode(),
                           capture_output=True)
     if proc.returncode != 0 or not proc.stdout:
         raise RuntimeError(f"espeak-ng failed for voice {voice}: {proc.stderr.decode(errors='replace')}")
     with wave.open(io.BytesIO(proc.stdout)) as w:
-        native = w.getframerate()
-        x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(float)
+        return w.getframerate(), np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(float)
+
+
+def without_word_prosody(ssml_text):
+    """The SSML with the per-word prosody tags removed (the utterance-level one stays)."""
+    return re.sub(r"<prosody [^>]*>([^<]*)</prosody>", r"\1", ssml_text)
+
+
+def speak(ssml_text, voice, sample_rate, min_peak=1000.0):
+    """Synthesise SSML with espeak-ng and resample. Returns float samples (N,) in int16 scale.
+
+    espeak-ng 1.51 sometimes cuts an utterance short, or renders silence, for some combinations of
+    nested prosody tags (about one utterance in 150 here). The text is therefore also spoken with
+    the utterance-level prosody alone, and that rendering is used whenever the full one is silent
+    or under 80% of its length; both are deterministic.
+    """
+    if shutil.which("espeak-ng") is None:
+        raise RuntimeError("espeak-ng is not installed (Debian package espeak-ng)")
+    native, x = _espeak(ssml_text, voice)
+    plain_rate, plain = _espeak(without_word_prosody(ssml_text), voice)
+    if np.abs(x).max(initial=0) < min_peak or len(x) < 0.8 * len(plain):
+        native, x = plain_rate, plain
+    if np.abs(x).max(initial=0) < min_peak:
+        raise RuntimeError(f"espeak-ng rendered silence for voice {voice}: {ssml_text}")
     ratio = Fraction(sample_rate, native)
     return resample_poly(x, ratio.numerator, ratio.denominator)
 

@@ -22,11 +22,12 @@ def first_canonical_correlation(x, y):
 
     The canonical correlations are the singular values of ``Qx^T Qy`` for orthonormal bases of the
     centred column spaces. Constant or duplicated columns are dropped; when either side has no
-    varying column there is no linear relation to measure and the result is 0.0.
+    varying column the correlation is undefined and the result is NaN (``evaluate.metrics``
+    leaves such utterances out and counts them).
     """
     qx, qy = _orthonormal_basis(x), _orthonormal_basis(y)
     if len(qx) != len(qy):
         raise ValueError(f"x has {len(qx)} frames but y has {len(qy)}")
     if qx.shape[1] == 0 or qy.shape[1] == 0:
-        return 0.0
+        return float("nan")
     return float(min(1.0, np.linalg.svd(qx.T @ qy, compute_uv=False)[0]))

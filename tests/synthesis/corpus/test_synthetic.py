@@ -9,7 +9,7 @@ import pytest
 from synthesis.corpus import face_geometry, open_corpus
 from synthesis.corpus.base import MARKERS
 from synthesis.corpus.synthetic import CORE_EMOTIONS, synthesize
-from synthesis.corpus.synthetic_speech import frame_prosody
+from synthesis.corpus.synthetic_speech import frame_prosody, speak, without_word_prosody
 from synthesis.evaluate.cca import first_canonical_correlation
 
 SMALL = dict(speakers=2, utterances_per_speaker=3)
@@ -154,26 +154,51 @@ def _quick_speech(u, n_frames):
     return np.column_stack([base, d, np.gradient(d, axis=0)])
 
 
+def _zscore(a):
+    return (a - a.mean(axis=0)) / (a.std(axis=0) + 1e-12)
+
+
 def test_head_and_brows_follow_the_speech_of_their_own_utterance(tiny_corpus):
-    # Praat prosody of the wav against the motion: clearly above the same measure with the speech
-    # of another utterance (a shuffled baseline with the same statistics).
+    # Praat prosody of each wav against the motion, pooled over a speaker's utterances (per-
+    # utterance CCA of slow signals has a high chance level), compared with a shuffled baseline:
+    # each utterance's motion against the next utterance's speech.
     corpus = open_corpus(tiny_corpus)
-    utts = corpus.utterances()
-    head, brow, speech = [], [], []
-    for u in utts:
-        _, xyz = corpus.markers(u)
-        head.append(np.radians(corpus.head(u)[:, :3]))
-        brow.append(xyz[:, [MARKERS.index(f"{s}BRO{i}") for s in "LR" for i in (1, 2, 4)], 1])
-        speech.append(_quick_speech(u, len(xyz)))
-    own_head = [first_canonical_correlation(s, h) for s, h in zip(speech, head)]
-    own_brow = [first_canonical_correlation(s, b) for s, b in zip(speech, brow)]
-    shuffled_head, shuffled_brow = [], []
-    for i in range(len(utts)):
-        j = (i + 5) % len(utts)
-        n = min(len(speech[j]), len(head[i]))
-        shuffled_head.append(first_canonical_correlation(speech[j][:n], head[i][:n]))
-        shuffled_brow.append(first_canonical_correlation(speech[j][:n], brow[i][:n]))
-    assert np.mean(own_head) > np.mean(shuffled_head) + 0.12
-    assert np.mean(own_brow) > np.mean(shuffled_brow) + 0.08
-    head_brow = [first_canonical_correlation(h, b) for h, b in zip(head, brow)]
-    assert np.mean(head_brow) > 0.7
+    brow_markers = [MARKERS.index(f"{s}BRO{i}") for s in "LR" for i in (1, 2, 4)]
+    gains = {"head": [], "brow": []}
+    head_brow = []
+    for speaker in corpus.speakers():
+        motion = {"head": [], "brow": []}
+        speech = []
+        for u in corpus.utterances(speaker):
+            _, xyz = corpus.markers(u)
+            motion["head"].append(np.radians(corpus.head(u)[:, :3]))
+            motion["brow"].append(xyz[:, brow_markers, 1])
+            speech.append(_quick_speech(u, len(xyz)))
+        k = len(speech)
+        for part, clips in motion.items():
+            own = first_canonical_correlation(np.vstack([_zscore(s) for s in speech]),
+                                              np.vstack([_zscore(m) for m in clips]))
+            lengths = [min(len(clips[i]), len(speech[(i + 1) % k])) for i in range(k)]
+            shuffled = first_canonical_correlation(
+                np.vstack([_zscore(speech[(i + 1) % k][:n]) for i, n in enumerate(lengths)]),
+                np.vstack([_zscore(clips[i][:n]) for i, n in enumerate(lengths)]))
+            gains[part].append(own - shuffled)
+        head_brow += [first_canonical_correlation(h, b) for h, b in zip(motion["head"], motion["brow"])]
+    assert np.mean(gains["head"]) > 0.15 and min(gains["head"]) > 0.1
+    assert np.mean(gains["brow"]) > 0.12
+    assert np.mean(head_brow) > 0.75
+
+
+def test_espeak_truncation_falls_back_to_utterance_prosody():
+    # espeak-ng 1.51 renders this SSML as 0.9 s instead of about 2.7 s; speak() notices and
+    # speaks it with the utterance-level prosody only.
+    ssml = ('<speak><prosody pitch="+3%" range="153%" rate="102%" volume="140%"><prosody pitch="+36%" '
+            'range="157%" rate="86%" volume="135%">They</prosody> already asked the <prosody pitch="-6%" '
+            'volume="85%">tickets</prosody> on <prosody pitch="+27%" range="191%" rate="81%" volume="128%">'
+            'the</prosody> <prosody pitch="+30%" range="167%" rate="84%" volume="148%">beach?</prosody>'
+            '</prosody></speak>')
+    assert without_word_prosody(ssml) == ('<speak><prosody pitch="+3%" range="153%" rate="102%" '
+                                          'volume="140%">They already asked the tickets on the beach?'
+                                          '</prosody></speak>')
+    x = speak(ssml, "en-us+m1", 16000)
+    assert len(x) / 16000 > 2.0 and np.abs(x).max() > 5000

@@ -52,11 +52,11 @@ def test_invariant_to_affine_maps_and_constant_or_duplicate_columns():
     assert first_canonical_correlation(padded, 5 * y - 2) == pytest.approx(base, abs=1e-10)
 
 
-def test_exact_linear_relation_is_one_and_constant_side_is_zero():
+def test_exact_linear_relation_is_one_and_constant_side_is_undefined():
     rng = np.random.default_rng(5)
     x = rng.normal(size=(100, 4))
     assert first_canonical_correlation(x, x @ rng.normal(size=(4, 2))) == pytest.approx(1.0, abs=1e-12)
-    assert first_canonical_correlation(x, np.ones((100, 3))) == 0.0
+    assert np.isnan(first_canonical_correlation(x, np.ones((100, 3))))
 
 
 def test_length_mismatch_is_an_error():
