@@ -42,6 +42,8 @@ class FrameRenderer:
         pose[:3, 3] = CAMERA_POSITION
         self._scene.add(pyrender.PerspectiveCamera(yfov=CAMERA_YFOV, znear=0.3, zfar=1.5), pose=pose)
         self._renderer = pyrender.OffscreenRenderer(width, height)
+        # colour only: pyrender would also read back and linearise the depth buffer, unused here
+        self._renderer._renderer._read_main_framebuffer = self._read_colour
         self._buffer = np.zeros((n_vertices, 7), np.float32)
         self._buffer[:, 6] = 1.0
         self._bound = False
@@ -53,6 +55,16 @@ class FrameRenderer:
     def resize(self, size):
         width, height = check_size(size)
         self._renderer.viewport_width, self._renderer.viewport_height = width, height
+
+    def _read_colour(self, scene, flags):
+        width, height = self.size
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self._renderer._renderer._main_fb_ms)
+        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self._renderer._renderer._main_fb)
+        GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self._renderer._renderer._main_fb)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        data = GL.glReadPixels(0, 0, width, height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
+        return np.frombuffer(data, np.uint8).reshape(height, width, 3)[::-1], None
 
     def render(self, vertices, colours):
         """(H, W, 3) uint8 image of the mesh with these vertex positions and colours."""

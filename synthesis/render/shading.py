@@ -7,6 +7,7 @@ Lights are fixed in the camera's frame: a warm key light from the upper left, a 
 right, a rim light from behind, and ambient light.
 """
 import numpy as np
+from scipy import sparse
 
 from .head import (M_BROW, M_CAVITY, M_CLOTH, M_EYE, M_HAIR, M_LIP, M_SKIN, M_TEETH)
 
@@ -58,35 +59,40 @@ class Shader:
     """
 
     def __init__(self, faces, albedo, material):
-        self.n = len(albedo)
-        self.faces = np.asarray(faces)
-        self._corner_vertex = self.faces.ravel()
-        self.albedo = srgb_to_linear(albedo)
-        spec, shine, emit = (np.array([_MATERIALS[int(m)][k] for m in material]) for k in range(3))
+        n, faces = len(albedo), np.asarray(faces)
+        self._corners = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
+        # vertex normal = the sum of its faces' area-weighted normals: one sparse product
+        self._incidence = sparse.csr_matrix(
+            (np.ones(faces.size, np.float32), (faces.ravel(), np.repeat(np.arange(len(faces)), 3))),
+            shape=(n, len(faces)))
+        self.albedo = srgb_to_linear(albedo).astype(np.float32)
+        spec, shine, emit = (np.array([_MATERIALS[int(m)][k] for m in material], np.float32) for k in range(3))
         self.spec, self.shine, self.emit = spec, shine, emit
+        self._lights = [(d.astype(np.float32), rgb.astype(np.float32), _unit(d + VIEW).astype(np.float32))
+                        for d, rgb in LIGHTS]
 
     def normals(self, vertices):
-        """(N, 3) unit vertex normals: the sum of the area-weighted normals of a vertex's faces."""
-        v = vertices[self.faces]
-        a, b = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
-        fn = np.empty_like(a)
-        fn[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-        fn[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-        fn[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-        corner = np.repeat(fn, 3, axis=0)
-        vn = np.stack([np.bincount(self._corner_vertex, corner[:, k], self.n) for k in range(3)], -1)
-        return vn / np.maximum(np.sqrt(np.einsum("ij,ij->i", vn, vn))[:, None], 1e-12)
+        """(N, 3) float32 unit vertex normals of ``vertices`` (N, 3)."""
+        x, y, z = np.asarray(vertices, np.float32).T.copy()
+        f0, f1, f2 = self._corners
+        ax, ay, az = x[f1] - x[f0], y[f1] - y[f0], z[f1] - z[f0]
+        bx, by, bz = x[f2] - x[f0], y[f2] - y[f0], z[f2] - z[f0]
+        face = np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=1)
+        vn = self._incidence @ face
+        return vn / np.maximum(np.sqrt(np.einsum("ij,ij->i", vn, vn)), 1e-12)[:, None]
 
     def colours(self, vertices):
         """(N, 3) float32 sRGB in [0, 1]: lit colours of the deformed ``vertices`` (N, 3)."""
         n = self.normals(vertices)
-        diffuse = np.tile(AMBIENT, (len(n), 1))
-        specular = np.zeros(len(n))
-        for direction, rgb in LIGHTS:
-            lam = np.clip(n @ direction, 0, None)
+        diffuse = np.empty_like(n)
+        diffuse[:] = AMBIENT
+        specular = np.zeros(len(n), np.float32)
+        for direction, rgb, half in self._lights:
+            cos = n @ direction
+            lam = np.maximum(cos, 0)
             # wrap-around diffuse softens the terminator, as light scattered under skin does
-            diffuse += np.outer(0.75 * lam + 0.25 * np.clip((n @ direction + 0.4) / 1.4, 0, None), rgb)
-            half = _unit(direction + VIEW)
-            specular += rgb.mean() * np.clip(n @ half, 0, None) ** self.shine * (lam > 0)
-        lit = self.albedo * diffuse + (self.spec * specular + self.emit)[:, None]
+            diffuse += (0.75 * lam + 0.25 * np.maximum((cos + 0.4) / 1.4, 0))[:, None] * rgb
+            specular += rgb.mean() * np.maximum(n @ half, 0) ** self.shine * (lam > 0)
+        lit = self.albedo * diffuse
+        lit += (self.spec * specular + self.emit)[:, None]
         return _SRGB_LUT[(np.clip(lit, 0, 1) * (_LUT_SIZE - 1) + 0.5).astype(np.intp)]
