@@ -170,6 +170,8 @@ def _preference_trials(stimuli, config, rng, study_seed, rater_index):
 def _assemble(practice, main, config, rng, instructed, repeated):
     """Split into sessions, insert attention checks at random positions, number the repeats."""
     n_sessions = int(config["sessions"])
+    if len(main) < n_sessions:
+        raise ValueError(f"{len(main)} trial(s) cannot fill {n_sessions} sessions")
     sessions = [list(chunk) for chunk in np.array_split(np.array(main, dtype=object), n_sessions)]
     for s, trials in enumerate(sessions, start=1):
         for t in trials:

@@ -125,3 +125,8 @@ def test_design_hash_tracks_config_and_stimuli_but_not_order():
 def test_unknown_option_is_refused_by_name():
     with pytest.raises(ValueError, match="sesions"):
         designs.build_trials("rating", PAPER, {"sesions": 2}, 1, 0)
+
+
+def test_too_few_stimuli_for_the_sessions_is_refused_clearly():
+    with pytest.raises(ValueError, match="1 trial\\(s\\) cannot fill 2 sessions"):
+        designs.build_trials("rating", PAPER[:1], {}, 1, 0)

@@ -1,0 +1,73 @@
+"""The tidy export (ratings_frame, preferences_frame and the staff export view)."""
+import io
+import json
+
+import pandas as pd
+from django.contrib.auth.models import User
+from django.urls import reverse
+
+from evalsite.studies.export import PLAYBACK_COLUMNS, PREFERENCE_COLUMNS, RATING_COLUMNS, preferences_frame, ratings_frame
+from evalsite.studies.models import Response, Trial
+from evalsite.studies.simulate import EffectModel, simulate
+
+from .factories import make_study
+
+
+def test_ratings_frame_is_one_row_per_answered_trial_in_the_contract_format(small_set):
+    study = make_study(small_set, practice=2)
+    simulate(study, 2, EffectModel(lapse=1.0, playback_failure=0.2), seed=4)
+    frame = ratings_frame(study)
+    assert list(frame.columns) == RATING_COLUMNS
+    answered = Response.objects.filter(trial__rater__study=study, trial__session__gt=0)
+    assert len(frame) == answered.count() == Trial.objects.filter(rater__study=study, session__gt=0).count()
+    for row in frame.itertuples():
+        response = answered.get(trial__rater__index=int(row.rater[1:]), trial__index=row.trial_index)
+        stimulus = response.trial.stimulus
+        assert (row.stimulus, row.condition, row.sentence, row.speaker, row.mismatched) == (
+            stimulus.id, stimulus.condition, stimulus.sentence, stimulus.speaker, stimulus.mismatched)
+        assert row.playback_failed == response.playback_failed
+        assert pd.isna(row.score) if response.playback_failed else row.score == response.score
+        assert row.seed == response.trial.rater.seed and len(row.design_hash) == 64
+        assert row.attention_check == response.trial.attention_check
+    checks = frame[frame.attention_check == "instructed"]
+    assert (checks.attention_passed.dropna() == False).all()  # noqa: E712 - lapse=1: every check failed
+    assert set(frame[frame.attention_check == ""].attention_passed) == {None}
+    assert frame.session.min() == 1  # practice excluded
+    assert list(ratings_frame(study, with_playback=True).columns) == RATING_COLUMNS + PLAYBACK_COLUMNS
+
+
+def test_preferences_frame_names_pairs_and_chosen_conditions(small_set):
+    study = make_study(small_set, kind="preference", allow_no_preference=True)
+    simulate(study, 2, EffectModel(no_preference=0.3), seed=5)
+    frame = preferences_frame(study)
+    assert list(frame.columns) == PREFERENCE_COLUMNS
+    assert set(frame.pair) == {"jdbn3-separate", "original-separate", "original-jdbn3"}
+    for row in frame.itertuples():
+        trial = Trial.objects.get(rater__study=study, rater__index=int(row.rater[1:]), index=row.trial_index)
+        assert (row.left_stimulus, row.right_stimulus) == (trial.left_id, trial.right_id)
+        assert (row.left, row.right) == (trial.left.condition, trial.right.condition)
+        assert row.chosen_side == trial.response.side
+        assert row.chosen == {"left": row.left, "right": row.right, "none": "none"}[row.chosen_side]
+        assert set(row.pair.split("-")) == {row.left, row.right}
+    assert "none" in set(frame.chosen)
+
+
+def test_export_view_is_staff_only_and_serves_csv_and_json(client, small_set):
+    study = make_study(small_set)
+    simulate(study, 1, seed=1)
+    url = reverse("study_export", args=[study.slug, "csv"])
+    assert client.get(url).status_code == 302  # anonymous: to the login page
+    User.objects.create_user("plain", password="pw-plain-123")
+    client.login(username="plain", password="pw-plain-123")
+    assert client.get(url).status_code == 302  # logged in but not staff
+    User.objects.create_user("staff", password="pw-staff-123", is_staff=True)
+    client.login(username="staff", password="pw-staff-123")
+    csv = client.get(url)
+    assert csv.status_code == 200 and csv["Content-Type"] == "text/csv"
+    frame = pd.read_csv(io.StringIO(csv.content.decode()))
+    assert list(frame.columns) == RATING_COLUMNS + PLAYBACK_COLUMNS
+    assert len(frame) == len(ratings_frame(study))
+    rows = json.loads(client.get(reverse("study_export", args=[study.slug, "json"])).content)
+    assert len(rows) == len(frame) and rows[0]["study"] == study.slug
+    assert client.get(reverse("study_export", args=[study.slug, "xlsx"])).status_code == 404
+    assert client.get(reverse("study_export", args=["nope", "csv"])).status_code == 404

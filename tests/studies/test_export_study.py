@@ -1,0 +1,30 @@
+"""manage.py export_study: the tidy table to a file or standard output."""
+import json
+
+import pandas as pd
+import pytest
+from django.core.management import CommandError, call_command
+
+from evalsite.studies.export import PLAYBACK_COLUMNS, RATING_COLUMNS, ratings_frame
+from evalsite.studies.simulate import simulate
+
+from .factories import make_study
+
+
+def test_writes_csv_and_json(small_set, tmp_path, capsys):
+    study = make_study(small_set)
+    simulate(study, 1, seed=3)
+    call_command("export_study", study.slug, "--out", str(tmp_path / "t.csv"))
+    frame = pd.read_csv(tmp_path / "t.csv")
+    assert list(frame.columns) == RATING_COLUMNS + PLAYBACK_COLUMNS
+    expected = ratings_frame(study)
+    assert list(frame.score.round(6)) == list(expected.score.round(6))
+    call_command("export_study", study.slug, "--format", "json", "--no-playback")
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == len(expected) and list(rows[0]) == RATING_COLUMNS
+
+
+def test_unknown_study_lists_the_known_ones(small_set):
+    make_study(small_set, slug="known")
+    with pytest.raises(CommandError, match="no study 'nope' \\(known: known\\)"):
+        call_command("export_study", "nope")
