@@ -7,7 +7,8 @@
      80 joint states with the 80x80 matrix kron(A_h, A_e) (the same compiled kernel otherwise).
 
 The data are SYNTHETIC random sequences (313 sequences, about 188k frames, from a random 12-state
-switching Gaussian process), not IEMOCAP. Everything runs under threadpool_limits(1); figures are medians.
+switching Gaussian process), not IEMOCAP. Everything runs under threadpool_limits(1); figures are medians
+of per-thread CPU time (see median_time), both sides measured the same way.
 Usage: python bench/bench_models.py [--quick]
 """
 import argparse
@@ -38,11 +39,13 @@ def synthetic_sequences(rng, n_sequences, mean_length, n_states=12):
 
 
 def median_time(fn, repeats):
+    """Median CPU seconds of this thread per call. Everything here is single-threaded, so on an idle machine
+    this equals wall time, and on a shared one it leaves out the time other processes held the core."""
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.thread_time()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(time.thread_time() - start)
     return statistics.median(times)
 
 
@@ -84,14 +87,18 @@ def jdbn3_inference_ms(model, speech, repeats):
 
 
 def jdbn1_inference_ms(model, speech, repeats):
+    """((synthesis, engine only) Kronecker, (synthesis, engine only) naive 80x80), ms per call."""
     naive = copy.deepcopy(model)
     naive.engine = Chain(model.engine.n_states, [])
     naive.engine.startprob, naive.engine.transmat = model.engine.joint()
     for a, b in zip(model.synthesize(speech), naive.synthesize(speech)):
         np.testing.assert_allclose(a, b, atol=1e-8)
-    naive.synthesize(speech)
-    return (1e3 * median_time(lambda: model.synthesize(speech), repeats),
-            1e3 * median_time(lambda: naive.synthesize(speech), repeats))
+    Z = np.zeros((len(speech), 15))
+    Z[:, :6] = model.standardise(np.hstack([speech, np.zeros((len(speech), 9))]))[:, :6]
+    log_obs = model.log_observations(Z, model.speech_blocks())
+    starts = np.array([0, len(speech)])
+    return tuple((1e3 * median_time(lambda: m.synthesize(speech), repeats),
+                  1e3 * median_time(lambda: m.engine.posteriors(log_obs, starts), repeats)) for m in (model, naive))
 
 
 def main(argv=None):
@@ -102,7 +109,7 @@ def main(argv=None):
     rng = np.random.default_rng(0)
     data = synthetic_sequences(rng, n_sequences, 600)
     frames = sum(len(seq[0]) for seq in data)
-    print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); medians")
+    print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); medians of thread CPU time")
     with threadpool_limits(1):
         ours, theirs = em_seconds_per_iteration(data, iterations, repeats)
         print(f"jDBN-3 EM (12 states): {ours:.3f} s/iter; hmmlearn GaussianHMM(full, 15-D): {theirs:.3f} s/iter; "
@@ -117,8 +124,10 @@ def main(argv=None):
 
         jdbn1 = make_model("jdbn1", seed=0, n_iter=3).fit(data[:20])
         ours, naive = jdbn1_inference_ms(jdbn1, speech, 20 if args.quick else 100)
-        print(f"jDBN-1 inference (8x10 states): Kronecker engine {ours:.3f} ms/600 frames; naive 80x80 engine "
-              f"{naive:.3f} ms; speed-up {naive / ours:.1f}x (target <= 3 ms)")
+        print(f"jDBN-1 inference (8x10 states): Kronecker engine {ours[0]:.3f} ms/600 frames; naive 80x80 engine "
+              f"{naive[0]:.3f} ms; speed-up {naive[0] / ours[0]:.1f}x (target <= 3 ms)")
+        print(f"jDBN-1 forward-backward alone: Kronecker {ours[1]:.3f} ms; naive 80x80 {naive[1]:.3f} ms; "
+              f"speed-up {naive[1] / ours[1]:.1f}x")
 
 
 if __name__ == "__main__":

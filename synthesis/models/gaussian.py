@@ -48,7 +48,7 @@ class GaussianBlock:
         a, b = self._upper
         return np.concatenate([z, z[:, a] * z[:, b]], axis=1)
 
-    def _weights(self):
+    def weights(self):
         """(weights (K, p), const (K,)) with log N = phi @ weights.T + const; cached per parameter arrays
         (parameters are always replaced, never edited in place, so identity tells when to recompute)."""
         if self._cache is None or self._cache[0] is not self.means or self._cache[1] is not self.covars:
@@ -65,7 +65,7 @@ class GaussianBlock:
 
     def log_density(self, phi):
         """log N(z_t | mu_k, Sigma_k) for every frame and component, (N, K)."""
-        weights, const = self._weights()
+        weights, const = self.weights()
         return phi @ weights.T + const
 
     def state_log_density(self, phi):
@@ -77,11 +77,10 @@ class GaussianBlock:
         """Sum the state posteriors gamma (N, n_states) onto this block's components, (N, K)."""
         return gamma if self.state_map is None else gamma @ self._onehot
 
-    def m_step(self, resp, phi, floor):
-        """Eqs 13-14 from responsibilities (N, K); ``floor`` is added to every covariance's diagonal."""
+    def update(self, totals, moments, floor):
+        """Eqs 13-14 from the responsibility totals (K,) and moments resp^T phi (K, p); ``floor`` is added
+        to every covariance's diagonal."""
         d = self.dim
-        totals = resp.sum(axis=0)
-        moments = resp.T @ phi
         weight = np.maximum(totals, 1e-300)[:, None]
         means = moments[:, :d] / weight
         second = np.zeros((self.n_components, d, d))
@@ -105,3 +104,43 @@ class GaussianBlock:
         chol = np.linalg.cholesky(self.covars)
         noise = rng.standard_normal((len(components), self.dim))
         return self.means[components] + np.einsum("tij,tj->ti", chol[components], noise)
+
+
+class StackedFeatures:
+    """The training set's features for all blocks, computed once. Blocks that share their responsibilities
+    (every block whose components are the states themselves) are stacked side by side, so each E step and
+    each M step reads the features in one matrix product per group: EM here is bound by memory traffic."""
+
+    def __init__(self, blocks, Z):
+        shared = [block for block in blocks if block.state_map is None]
+        groups = ([shared] if shared else []) + [[block] for block in blocks if block.state_map is not None]
+        self.groups = []
+        for group in groups:
+            offsets = np.cumsum([0] + [n_gaussian_parameters(block.dim) for block in group])
+            phi = np.empty((len(Z), offsets[-1]))
+            for block, lo, hi in zip(group, offsets[:-1], offsets[1:]):
+                phi[:, lo:hi] = block.features(Z)
+            self.groups.append((group, phi, offsets))
+
+    def log_observations(self):
+        """Sum over blocks of each state's log-density, (N, n_states)."""
+        total = None
+        for group, phi, _ in self.groups:
+            weights = [block.weights() for block in group]
+            log_dens = phi @ np.concatenate([w for w, _ in weights], axis=1).T
+            log_dens += sum(c for _, c in weights)
+            if group[0].state_map is not None:
+                log_dens = log_dens[:, group[0].state_map]
+            if total is None:
+                total = log_dens
+            else:
+                total += log_dens
+        return total
+
+    def m_step(self, gamma, floor):
+        """Every block's Eqs 13-14 from the state posteriors gamma (N, n_states)."""
+        for group, phi, offsets in self.groups:
+            resp = group[0].component_responsibilities(gamma)
+            totals, moments = resp.sum(axis=0), resp.T @ phi
+            for block, lo, hi in zip(group, offsets[:-1], offsets[1:]):
+                block.update(totals, moments[:, lo:hi], floor)

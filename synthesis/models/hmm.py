@@ -13,6 +13,7 @@ import numpy as np
 from synthesis.streams import Streams
 
 from . import kernels
+from .gaussian import StackedFeatures
 from .kmeans import kmeans
 from .store import Stored
 
@@ -123,8 +124,7 @@ class Chain:
 
     def filter(self, log_obs):
         """(loglik, alpha (T, n)) for one sequence: forward filtering only."""
-        loglik, alpha, _, _ = kernels.chain_forward(log_obs, _one_sequence(log_obs), self.startprob, self.transmat)
-        return loglik, alpha
+        return kernels.chain_forward(log_obs, _one_sequence(log_obs), self.startprob, self.transmat)
 
     def viterbi(self, log_obs):
         with np.errstate(divide="ignore"):
@@ -221,30 +221,25 @@ class DBN(Stored):
         std = X.std(axis=0)
         self.scale_ = np.where(std > 0, std, 1.0)
         Z = self.standardise(X)
-        phis = [block.features(Z) for block in self.blocks]   # sufficient statistics, computed once
+        features = StackedFeatures(self.blocks, Z)
         rng = np.random.default_rng(self.seed)
         labels = self.engine.initialize(Z, starts, rng)
         resp = np.full((len(Z), self.engine.n_states), INIT_SMOOTHING / self.engine.n_states)
         resp[np.arange(len(Z)), labels] += 1.0 - INIT_SMOOTHING
-        self._m_step_blocks(resp, phis)
+        features.m_step(resp, self.covariance_floor)
         jacobian = self._log_jacobian(self.blocks, len(Z))
         self.history_, self.converged_ = [], False
         for _ in range(self.n_iter):
-            log_obs = sum(block.state_log_density(phi) for block, phi in zip(self.blocks, phis))
-            loglik, gamma, stats = self.engine.posteriors(log_obs, starts, want_stats=True)
+            loglik, gamma, stats = self.engine.posteriors(features.log_observations(), starts, want_stats=True)
             self.history_.append(float(loglik + jacobian))
             self.engine.update(stats)
-            self._m_step_blocks(gamma, phis)
+            features.m_step(gamma, self.covariance_floor)
             if len(self.history_) > 1 and abs(self.history_[-1] - self.history_[-2]) <= self.tol * abs(self.history_[-2]):
                 self.converged_ = True
                 break
         self.fit_seconds_ = time.perf_counter() - started
         self.metadata = dict(metadata or {}, n_sequences=len(starts) - 1, n_frames=int(len(Z)))
         return self
-
-    def _m_step_blocks(self, gamma, phis):
-        for block, phi in zip(self.blocks, phis):
-            block.m_step(block.component_responsibilities(gamma), phi, self.covariance_floor)
 
     def score(self, data):
         """Total log-likelihood of fully observed sequences (same input as ``fit``)."""

@@ -53,9 +53,7 @@ class FactorialChain:
         return loglik, gamma, (xi_h, xi_e, first)
 
     def filter(self, log_obs):
-        loglik, alpha, _, _ = kernels.factorial_forward(
-            log_obs, _one_sequence(log_obs), self.pi_h, self.a_h, self.pi_e, self.a_e)
-        return loglik, alpha
+        return kernels.factorial_forward(log_obs, _one_sequence(log_obs), self.pi_h, self.a_h, self.pi_e, self.a_e)
 
     def viterbi(self, log_obs):
         with np.errstate(divide="ignore"):

@@ -1,7 +1,7 @@
 """Compiled recursions for one ergodic chain (Eqs 3-7, 11-12) and for the factorial pair of jDBN-1.
 
 Everything works on scaled probabilities: each frame's log observation densities are shifted by their
-maximum before exponentiation and every alpha is renormalised (Eqs 4 and 6), so sequences of any length
+maximum before exponentiation (in numpy, whose exp is vectorised) and every alpha is renormalised (Eqs 4 and 6), so sequences of any length
 stay finite; the log-likelihood is the sum of the shifts and of the log normalisers.
 
 Sequences are stacked along axis 0 and delimited by ``starts`` (L + 1,), as in hmmlearn's ``lengths``.
@@ -12,20 +12,23 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
+def _row_max(x):
+    out = np.empty(x.shape[0])
+    for t in range(x.shape[0]):
+        m = x[t, 0]
+        for k in range(1, x.shape[1]):
+            if x[t, k] > m:
+                m = x[t, k]
+        out[t] = m
+    return out
+
+
 def scaled_observations(log_obs):
-    """(exp(log_obs - rowmax) (N, K), the sum of the row maxima)."""
-    N, K = log_obs.shape
-    obs = np.empty((N, K))
-    shift = 0.0
-    for t in range(N):
-        m = log_obs[t, 0]
-        for k in range(1, K):
-            if log_obs[t, k] > m:
-                m = log_obs[t, k]
-        shift += m
-        for k in range(K):
-            obs[t, k] = np.exp(log_obs[t, k] - m)
-    return obs, shift
+    """(exp(log_obs - rowmax) (N, K), the sum of the row maxima); numpy's exp is vectorised, numba's is not."""
+    shift = _row_max(log_obs)
+    obs = log_obs - shift[:, None]
+    np.exp(obs, out=obs)
+    return obs, float(shift.sum())
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -46,19 +49,41 @@ def _clear(table, t):
         table[t, k] = 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _observe(alpha, obs, scale, t):
+    """alpha_t *= O_t, then normalised (Eqs 4, 6); keeps the normaliser in scale[t] and returns its log."""
+    for k in range(alpha.shape[1]):
+        alpha[t, k] *= obs[t, k]
+    scale[t] = _normalise(alpha, t)
+    return np.log(scale[t])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _to_posterior(gamma, alpha, t):
+    """Row t of gamma holds beta_t; turn it into gamma_t = alpha_t beta_t, normalised (Eq 3)."""
+    for k in range(gamma.shape[1]):
+        gamma[t, k] *= alpha[t, k]
+    _normalise(gamma, t)
+
+
 def chain_forward(log_obs, starts, startprob, transmat):
-    """Filtered alpha_t(i) = P(H_t = i | y_1:t) (Eqs 4, 6). Returns (loglik, alpha (N, K), obs, scale (N,))."""
-    obs, loglik = scaled_observations(log_obs)
+    """Filtered alpha_t(i) = P(H_t = i | y_1:t) (Eqs 4, 6) for log_obs (N, K). Returns (loglik, alpha (N, K))."""
+    obs, shift = scaled_observations(log_obs)
+    loglik, alpha, _ = _chain_forward(obs, starts, startprob, transmat)
+    return loglik + shift, alpha
+
+
+@njit(cache=True, nogil=True)
+def _chain_forward(obs, starts, startprob, transmat):
     N, K = obs.shape
     alpha = np.empty((N, K))
     scale = np.empty(N)
+    loglik = 0.0
     for s in range(len(starts) - 1):
         a, b = starts[s], starts[s + 1]
         for k in range(K):
-            alpha[a, k] = startprob[k] * obs[a, k]
-        scale[a] = _normalise(alpha, a)
-        loglik += np.log(scale[a])
+            alpha[a, k] = startprob[k]
+        loglik += _observe(alpha, obs, scale, a)
         for t in range(a + 1, b):
             # row-wise accumulation keeps the innermost loop contiguous (vectorised)
             _clear(alpha, t)
@@ -66,55 +91,48 @@ def chain_forward(log_obs, starts, startprob, transmat):
                 ai = alpha[t - 1, i]
                 for j in range(K):
                     alpha[t, j] += ai * transmat[i, j]
-            for j in range(K):
-                alpha[t, j] *= obs[t, j]
-            scale[t] = _normalise(alpha, t)
-            loglik += np.log(scale[t])
-    return loglik, alpha, obs, scale
+            loglik += _observe(alpha, obs, scale, t)
+    return loglik, alpha, scale
 
 
-@njit(cache=True, nogil=True)
 def chain_forward_backward(log_obs, starts, startprob, transmat, want_stats):
     """Smoothed gamma (Eq 3) and, if want_stats, the summed pairwise posteriors xi (Eq 12) and gamma_1.
 
     Returns (loglik, gamma (N, K), xi_sum (K, K), first_sum (K,)).
     """
-    loglik, alpha, obs, scale = chain_forward(log_obs, starts, startprob, transmat)
-    N, K = log_obs.shape
+    obs, shift = scaled_observations(log_obs)
+    loglik, alpha, scale = _chain_forward(obs, starts, startprob, transmat)
+    gamma, weighted = _chain_backward(obs, scale, alpha, starts, transmat)
+    first = gamma[starts[:-1]].sum(axis=0)
+    # xi_t(i, j) = alpha_t(i) A_ij O_t+1(j) beta_t+1(j) / c_t+1, summed over t as one matrix product
+    xi = (alpha[:-1].T @ weighted[1:]) * transmat if want_stats else np.zeros_like(transmat)
+    return loglik + shift, gamma, xi, first
+
+
+@njit(cache=True, nogil=True)
+def _chain_backward(obs, scale, alpha, starts, transmat):
+    """(gamma (N, K), weighted (N, K) = O_t beta_t / c_t, zero on each sequence's first frame)."""
+    N, K = obs.shape
     gamma = np.empty((N, K))   # holds beta until it is multiplied by alpha
-    xi = np.zeros((K, K))
-    first = np.zeros(K)
-    nxt = np.empty(K)
+    weighted = np.empty((N, K))
     transmat_t = np.ascontiguousarray(transmat.T)
     for s in range(len(starts) - 1):
         a, b = starts[s], starts[s + 1]
         for k in range(K):
             gamma[b - 1, k] = 1.0
         for t in range(b - 2, a - 1, -1):
+            inv = 1.0 / scale[t + 1]
             for j in range(K):
-                nxt[j] = obs[t + 1, j] * gamma[t + 1, j] / scale[t + 1]
+                weighted[t + 1, j] = obs[t + 1, j] * gamma[t + 1, j] * inv
             _clear(gamma, t)
             for j in range(K):
-                nj = nxt[j]
+                nj = weighted[t + 1, j]
                 for i in range(K):
                     gamma[t, i] += transmat_t[j, i] * nj
-            if want_stats:
-                for i in range(K):
-                    ai = alpha[t, i]
-                    for j in range(K):
-                        xi[i, j] += ai * nxt[j]
-            for j in range(K):
-                gamma[t + 1, j] *= alpha[t + 1, j]
-            _normalise(gamma, t + 1)
-        for j in range(K):
-            gamma[a, j] *= alpha[a, j]
-        _normalise(gamma, a)
-        for k in range(K):
-            first[k] += gamma[a, k]
-    for i in range(K):
-        for j in range(K):
-            xi[i, j] *= transmat[i, j]
-    return loglik, gamma, xi, first
+            _to_posterior(gamma, alpha, t + 1)
+        _to_posterior(gamma, alpha, a)
+        _clear(weighted, a)
+    return gamma, weighted
 
 
 @njit(cache=True, nogil=True)
@@ -155,12 +173,18 @@ def _times_ae(alpha_t, ae, nh, ne, out):
                 out[i, jp] += a * ae[j, jp]
 
 
-@njit(cache=True, nogil=True)
 def factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae):
     """alpha_{t+1} = (A_h^T alpha_t A_e) .* O_{t+1}, alpha as an (nh, ne) table. Same returns as chain_forward."""
+    obs, shift = scaled_observations(log_obs)
+    loglik, alpha, _ = _factorial_forward(obs, starts, pi_h, ah, pi_e, ae)
+    return loglik + shift, alpha
+
+
+@njit(cache=True, nogil=True)
+def _factorial_forward(obs, starts, pi_h, ah, pi_e, ae):
     nh, ne = ah.shape[0], ae.shape[0]
-    obs, loglik = scaled_observations(log_obs)
     N, K = obs.shape
+    loglik = 0.0
     alpha = np.empty((N, K))
     scale = np.empty(N)
     tmp = np.empty((nh, ne))
@@ -168,9 +192,8 @@ def factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae):
         a, b = starts[s], starts[s + 1]
         for i in range(nh):
             for j in range(ne):
-                alpha[a, i * ne + j] = pi_h[i] * pi_e[j] * obs[a, i * ne + j]
-        scale[a] = _normalise(alpha, a)
-        loglik += np.log(scale[a])
+                alpha[a, i * ne + j] = pi_h[i] * pi_e[j]
+        loglik += _observe(alpha, obs, scale, a)
         for t in range(a + 1, b):
             _times_ae(alpha[t - 1], ae, nh, ne, tmp)
             _clear(alpha, t)
@@ -179,22 +202,25 @@ def factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae):
                     h = ah[i, ip]
                     for jp in range(ne):
                         alpha[t, ip * ne + jp] += h * tmp[i, jp]
-            for k in range(K):
-                alpha[t, k] *= obs[t, k]
-            scale[t] = _normalise(alpha, t)
-            loglik += np.log(scale[t])
-    return loglik, alpha, obs, scale
+            loglik += _observe(alpha, obs, scale, t)
+    return loglik, alpha, scale
 
 
-@njit(cache=True, nogil=True)
 def factorial_forward_backward(log_obs, starts, pi_h, ah, pi_e, ae, want_stats):
     """Exact smoothing over the nh*ne joint states, plus each chain's summed pairwise posteriors.
 
     Returns (loglik, gamma (N, nh*ne), xi_h (nh, nh), xi_e (ne, ne), first (nh*ne,)).
     """
-    loglik, alpha, obs, scale = factorial_forward(log_obs, starts, pi_h, ah, pi_e, ae)
+    obs, shift = scaled_observations(log_obs)
+    loglik, alpha, scale = _factorial_forward(obs, starts, pi_h, ah, pi_e, ae)
+    gamma, xi_h, xi_e, first = _factorial_backward(obs, scale, alpha, starts, ah, ae, want_stats)
+    return loglik + shift, gamma, xi_h, xi_e, first
+
+
+@njit(cache=True, nogil=True)
+def _factorial_backward(obs, scale, alpha, starts, ah, ae, want_stats):
     nh, ne = ah.shape[0], ae.shape[0]
-    N, K = log_obs.shape
+    N, K = obs.shape
     gamma = np.empty((N, K))   # holds beta until it is multiplied by alpha
     xi_h = np.zeros((nh, nh))
     xi_e = np.zeros((ne, ne))
@@ -208,10 +234,11 @@ def factorial_forward_backward(log_obs, starts, pi_h, ah, pi_e, ae, want_stats):
         for k in range(K):
             gamma[b - 1, k] = 1.0
         for t in range(b - 2, a - 1, -1):
+            inv = 1.0 / scale[t + 1]
             for ip in range(nh):
                 for jp in range(ne):
                     k = ip * ne + jp
-                    m[ip, jp] = obs[t + 1, k] * gamma[t + 1, k] / scale[t + 1]
+                    m[ip, jp] = obs[t + 1, k] * gamma[t + 1, k] * inv
             # beta_t = A_h M A_e^T, done as (A_h M) then times A_e^T
             ah_m.fill(0.0)
             for i in range(nh):
@@ -240,17 +267,13 @@ def factorial_forward_backward(log_obs, starts, pi_h, ah, pi_e, ae, want_stats):
                         w = alpha[t, i * ne + j]
                         for jp in range(ne):
                             xi_e[j, jp] += w * ah_m[i, jp]
-            for k in range(K):
-                gamma[t + 1, k] *= alpha[t + 1, k]
-            _normalise(gamma, t + 1)
-        for k in range(K):
-            gamma[a, k] *= alpha[a, k]
-        _normalise(gamma, a)
+            _to_posterior(gamma, alpha, t + 1)
+        _to_posterior(gamma, alpha, a)
         for k in range(K):
             first[k] += gamma[a, k]
     xi_h *= ah
     xi_e *= ae
-    return loglik, gamma, xi_h, xi_e, first
+    return gamma, xi_h, xi_e, first
 
 
 @njit(cache=True, nogil=True)
