@@ -255,7 +255,9 @@ def _display_table(df, max_rows=60, p_floor=0.0):
                                                                 column.endswith("_p")):
                 cells.append(format_p(float(value), bare=True, floor=p_floor))
             elif isinstance(value, (float, np.floating)):
-                cells.append(format_number(float(value), 4 if abs(value) < 1 else 3))
+                cells.append(format_number(float(value), 4 if abs(value) < 1 else 3 if abs(value) < 1000 else 0))
+            elif isinstance(value, (bool, np.bool_)):
+                cells.append("yes" if value else "")
             else:
                 cells.append(str(value))
         rows.append(cells)

@@ -88,7 +88,8 @@ def screen_raters(ratings, preferences=None, rules=ScreeningRules()):
     out["excluded"] = reasons.any(axis=1)
     out["reasons"] = reasons.apply(lambda row: ", ".join(k for k, v in row.items() if v), axis=1)
     out.index.name = "rater"
-    return out.reset_index()
+    first = ["excluded", "reasons"]
+    return out[first + [c for c in out.columns if c not in first]].reset_index()
 
 
 def summary(screened, rules, ratings=None, preferences=None):

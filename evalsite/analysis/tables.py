@@ -4,6 +4,7 @@ Every error names where the bad value is: file (or frame), line (CSV line, heade
 """
 import csv
 import re
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +25,6 @@ CONDITIONS = tuple(CONDITION_NAMES)
 NO_PREFERENCE = "none"
 SCORE_RANGE = (0.0, 5.0)
 
-RATINGS_COLUMNS = ("rater", "sentence", "condition", "score", "mismatched")
-PREFERENCES_COLUMNS = ("rater", "sentence", "left", "right", "chosen")
 _TRUE = {"true", "1", "yes", "y", "t"}
 _FALSE = {"false", "0", "no", "n", "f"}
 
@@ -150,41 +149,39 @@ def _optional_common(df, out, source, lines):
             out[column] = _booleans(df, column, source, lines, default=None if column == "attention_passed" else False)
     if "attention_check" in df.columns:
         out["attention_check"] = df["attention_check"].fillna("").astype(str).str.strip().replace({"nan": "", "None": ""})
-    for column in ("speaker", "corpus", "study", "session", "stimulus"):
+    for column in ("speaker", "training_speaker", "corpus", "study", "session", "stimulus"):
         if column in df.columns:
             out[column] = df[column].fillna("").astype(str)
 
 
-def clean_ratings(df, source="ratings", lines=None):
-    """Validate a ratings frame and return a normalised copy (condition codes, float scores, bool mismatched)."""
-    _require(df, RATINGS_COLUMNS, source, lines)
+def _parse(df, parsers, source, lines):
+    """Check the required columns, parse each with its parser, then the optional ones: (frame, lines)."""
+    _require(df, tuple(parsers), source, lines)
     df = df.reset_index(drop=True)
     lines = _lines(df, lines)
-    out = pd.DataFrame({
-        "rater": _strings(df, "rater", source, lines),
-        "sentence": _strings(df, "sentence", source, lines),
-        "condition": _conditions(df, "condition", source, lines),
-        "score": _numbers(df, "score", source, lines, *SCORE_RANGE),
-        "mismatched": _booleans(df, "mismatched", source, lines, default=False),
-    })
-    if "training_speaker" in df.columns:
-        out["training_speaker"] = df["training_speaker"].fillna("").astype(str)
+    out = pd.DataFrame({column: parse(df, column, source, lines) for column, parse in parsers.items()})
     _optional_common(df, out, source, lines)
-    return out
+    return out, lines
+
+
+_RATINGS_PARSERS = {
+    "rater": _strings, "sentence": _strings, "condition": _conditions,
+    "score": partial(_numbers, low=SCORE_RANGE[0], high=SCORE_RANGE[1]), "mismatched": partial(_booleans, default=False),
+}
+_PREFERENCES_PARSERS = {
+    "rater": _strings, "sentence": _strings, "left": _conditions, "right": _conditions,
+    "chosen": partial(_conditions, allow=(NO_PREFERENCE, "")),
+}
+
+
+def clean_ratings(df, source="ratings", lines=None):
+    """Validate a ratings frame and return a normalised copy (condition codes, float scores, bool mismatched)."""
+    return _parse(df, _RATINGS_PARSERS, source, lines)[0]
 
 
 def clean_preferences(df, source="preferences", lines=None):
     """Validate a preference frame: ``chosen`` must be ``left``'s or ``right``'s condition, or "none"."""
-    _require(df, PREFERENCES_COLUMNS, source, lines)
-    df = df.reset_index(drop=True)
-    lines = _lines(df, lines)
-    out = pd.DataFrame({
-        "rater": _strings(df, "rater", source, lines),
-        "sentence": _strings(df, "sentence", source, lines),
-        "left": _conditions(df, "left", source, lines),
-        "right": _conditions(df, "right", source, lines),
-        "chosen": _conditions(df, "chosen", source, lines, allow=(NO_PREFERENCE, "")),
-    })
+    out, lines = _parse(df, _PREFERENCES_PARSERS, source, lines)
     out["chosen"] = out["chosen"].replace({"": NO_PREFERENCE})
     for i, row in enumerate(out.itertuples()):
         if row.left == row.right:
@@ -194,7 +191,6 @@ def clean_preferences(df, source="preferences", lines=None):
                              f"nor '{NO_PREFERENCE}'", line=lines[i], column="chosen")
     out["chosen_side"] = np.where(out["chosen"] == NO_PREFERENCE, "none",
                                   np.where(out["chosen"] == out["left"], "left", "right"))
-    _optional_common(df, out, source, lines)
     return out
 
 
