@@ -1,10 +1,11 @@
 """FAPs -> deformed avatar vertices, one frame at a time, vectorised numpy.
 
 * Translational FAPs (lips, eyebrows, cheeks, nose, ears) move their feature point by
-  value x FAPU along the FAP's direction (``fapu.FAPS``); the skin follows through compact Wendland
-  radial basis functions, interpolated so that each feature point moves by exactly its own FAPs and
-  the other feature points stay put. Weights are precomputed; a frame is one (N, K) @ (K, 3) product.
-  Upper-lip points only pull the upper lip and lower-lip points the lower one.
+  value x FAPU along the FAP's direction (``fapu.FAPS``); the skin follows through precomputed
+  compact weight fields, 1 at their own point and 0 at the others, so a frame is one sparse
+  (N, K) @ (K, 3) product. Brows, cheeks, nose and ears use interpolating Wendland radial basis
+  functions; the lips use a partition of unity along the mouth so that equal values move a lip as
+  one piece, upper-lip points pulling only the upper lip and lower-lip points only the lower one.
 * ``open_jaw`` (3) rotates the jaw region about the jaw joints so that FP 2.1 drops by value x MNS;
   ``thrust_jaw`` (14) and ``shift_jaw`` (15) translate it. As in MPEG-4 ("open_jaw does not affect
   mouth opening"), the lower-lip feature points end where their own FAPs put them, measured from
@@ -21,12 +22,22 @@ from scipy import sparse
 from scipy.spatial.transform import Rotation
 
 from .fapu import FAPS, FIELD_FAPS, N_FAPS, displacement_per_unit, fapus
-from .head import NECK_PIVOT, SKIN, build_head, lid_points
+from .head import NECK_PIVOT, SKIN, build_head, lid_points, smoothstep
 
-_UPPER_LIP = {"2.2", "2.6", "2.7", "8.1", "8.5", "8.6"}
 _LOWER_LIP = {"2.3", "2.8", "2.9", "8.2", "8.7", "8.8"}
-_JAW_FIELD = _LOWER_LIP | {"2.10"}  # fields that pull the lower face only
-_RADIUS = {"4.1": 0.028, "4.2": 0.028, "2.4": 0.014, "2.5": 0.014, "8.3": 0.014, "8.4": 0.014, "2.10": 0.02,
+# lip point -> (the inner point naming its column along the mouth, side, role across the lip)
+_LIP_COLUMNS = {
+    "2.2": ("2.2", "upper", "inner"), "8.1": ("2.2", "upper", "outer"),
+    "2.3": ("2.2", "lower", "inner"), "8.2": ("2.2", "lower", "outer"),
+    "2.6": ("2.6", "upper", "inner"), "8.5": ("2.6", "upper", "outer"),
+    "2.8": ("2.6", "lower", "inner"), "8.7": ("2.6", "lower", "outer"),
+    "2.7": ("2.7", "upper", "inner"), "8.6": ("2.7", "upper", "outer"),
+    "2.9": ("2.7", "lower", "inner"), "8.8": ("2.7", "lower", "outer"),
+    "2.4": ("2.4", "both", "single"), "8.3": ("8.3", "both", "single"),
+    "2.5": ("2.5", "both", "single"), "8.4": ("8.4", "both", "single"),
+}
+_LIP_OUTER = {(col, side): name for name, (col, side, role) in _LIP_COLUMNS.items() if role == "outer"}
+_RADIUS = {"4.1": 0.028, "4.2": 0.028, "2.10": 0.009,
            "9.1": 0.010, "9.2": 0.010, "9.3": 0.014}
 _RADIUS_BY_GROUP = {"2": 0.012, "8": 0.012, "4": 0.034, "5": 0.025, "9": 0.012, "10": 0.020}
 
@@ -73,15 +84,11 @@ class Deformer:
     def _build_fields(self):
         h = self.head
         names = sorted({FAPS[n].fp for n in FIELD_FAPS}, key=lambda s: tuple(int(p) for p in s.split(".")))
-        skin = (h.part == SKIN).astype(float)
-        columns = []
-        for name in names:
-            radius = _RADIUS.get(name, _RADIUS_BY_GROUP[name.split(".")[0]])
-            mask = skin * ((1 - h.lower_lip) if name in _UPPER_LIP else h.lower_lip if name in _JAW_FIELD else 1.0)
-            columns.append(wendland(np.linalg.norm(self.neutral - self.fp0[name], axis=1) / radius) * mask)
-        A = np.stack(columns, axis=1)                         # (N, K)
-        at_fps = A[[h.fp[name] for name in names]]           # (K, K)
-        fields = A @ np.linalg.inv(at_fps)
+        fields = np.zeros((len(self.neutral), len(names)))
+        lips = [k for k, name in enumerate(names) if name in _LIP_COLUMNS]
+        others = [k for k, name in enumerate(names) if name not in _LIP_COLUMNS]
+        fields[:, lips] = self._lip_fields([names[k] for k in lips])
+        fields[:, others] = self._rbf_fields([names[k] for k in others])
         fields[np.abs(fields) < 1e-6] = 0.0
         self.fields = sparse.csr_matrix(fields)  # (N, K), nonzero only near the feature points
         self.field_names = names
@@ -91,6 +98,61 @@ class Deformer:
         self._field_faps = np.array(FIELD_FAPS) - 1
         self._field_rows = np.array([index[FAPS[n].fp] for n in FIELD_FAPS])
         self._field_dirs = np.stack([displacement_per_unit(n, self.units) for n in FIELD_FAPS])
+
+    def _rbf_fields(self, names):
+        """(N, K) interpolating Wendland fields: 1 at their own point, 0 at the other points."""
+        h = self.head
+        skin = (h.part == SKIN).astype(float)
+        A = np.stack([wendland(np.linalg.norm(self.neutral - self.fp0[name], axis=1)
+                               / _RADIUS.get(name, _RADIUS_BY_GROUP[name.split(".")[0]])) * skin
+                      for name in names], axis=1)
+        return A @ np.linalg.inv(A[[h.fp[name] for name in names]])
+
+    def _lip_fields(self, names):
+        """(N, K) lip fields: a partition of unity along the mouth (hat functions between columns of
+        lip points, sheared so that each column runs from its inner to its outer point) times a
+        profile across the lip (inner points on the mouth line, outer points on the vermilion
+        border, fading into the skin beyond), upper points on the upper side only."""
+        h = self.head
+        x, y, z = self.neutral.T
+        mouth_y = self.fp0["2.2"][1]
+        s = np.abs(y - mouth_y)
+        below = y < mouth_y
+        front = (h.part == SKIN) * smoothstep((z - (self.fp0["2.2"][2] - 0.03)) / 0.01)
+
+        def height(column, side):
+            return abs(self.fp0[_LIP_OUTER[column, side]][1] - mouth_y)
+
+        def centre(column):
+            """(N,) x of a column at each vertex's distance from the mouth line."""
+            x0 = self.fp0[column][0]
+            if _LIP_COLUMNS[column][2] == "single":
+                return np.full(len(x), x0)
+            c = {}
+            for side in ("upper", "lower"):
+                x1 = self.fp0[_LIP_OUTER[column, side]][0]
+                c[side] = x0 + (x1 - x0) * np.clip(s / height(column, side), 0, 1)
+            return np.where(below, c["lower"], c["upper"])
+
+        columns = sorted({_LIP_COLUMNS[n][0] for n in names}, key=lambda c: self.fp0[c][0])
+        centres = [centre(c) for c in columns]
+        out = np.zeros((len(x), len(names)))
+        for k, name in enumerate(names):
+            column, side, role = _LIP_COLUMNS[name]
+            j = columns.index(column)
+            mid = centres[j]
+            left = centres[j - 1] if j > 0 else mid - 0.015
+            right = centres[j + 1] if j + 1 < len(columns) else mid + 0.015
+            hat = np.where(x < mid, (x - left) / (mid - left), (right - x) / (right - mid))
+            hat = np.clip(hat, 0.0, 1.0)
+            member = {"upper": 1 - h.lower_lip, "lower": h.lower_lip, "both": 1.0}[side]
+            if role == "single":
+                across = 1 - smoothstep(s / 0.012)
+            else:
+                rise = smoothstep(s / height(column, side))
+                across = 1 - rise if role == "inner" else rise * (1 - smoothstep((s - height(column, side)) / 0.008))
+            out[:, k] = hat * member * across * front
+        return out
 
     def jaw_angle(self, open_jaw):
         """Jaw rotation (rad) that lowers FP 2.1 by ``open_jaw`` MNS (negative values are taken as 0)."""
