@@ -21,7 +21,8 @@ from hmmlearn.hmm import GaussianHMM
 from threadpoolctl import threadpool_limits
 
 from synthesis.models import make_model
-from synthesis.models.hmm import Chain
+from synthesis.models.gaussian import StackedFeatures
+from synthesis.models.hmm import Chain, stack_sequences
 
 
 def synthetic_sequences(rng, n_sequences, mean_length, n_states=12):
@@ -50,24 +51,22 @@ def median_time(fn, repeats):
 
 
 def em_seconds_per_iteration(data, iterations, repeats):
-    """(ours, hmmlearn): the time of `iterations` extra EM iterations over a 1-iteration fit, per iteration."""
-    def ours(n):
-        return lambda: make_model("jdbn3", seed=0, n_iter=n, tol=0.0).fit(data)
+    """(ours, hmmlearn) seconds per EM iteration, each started from fitted parameters so only EM is timed."""
+    model = make_model("jdbn3", seed=0, n_iter=1).fit(data)
+    X, starts = stack_sequences(data)
+    features = StackedFeatures(model.blocks, model.standardise(X))
+    model.em_step(features, starts)   # compile and warm caches
+    ours = median_time(lambda: model.em_step(features, starts), repeats * iterations)
 
-    X = np.concatenate([np.hstack(seq) for seq in data])
-    lengths = [len(seq[0]) for seq in data]
+    lengths = np.diff(starts)
     warm = GaussianHMM(12, covariance_type="full", n_iter=1, random_state=0).fit(X, lengths)
 
     def theirs():
-        # starts from fitted parameters, so only EM iterations are timed
-        model = copy.deepcopy(warm)
-        model.set_params(init_params="", n_iter=iterations, tol=-np.inf)
-        model.fit(X, lengths)
+        fitted = copy.deepcopy(warm)
+        fitted.set_params(init_params="", n_iter=iterations, tol=-np.inf)
+        fitted.fit(X, lengths)
 
-    ours(1)()   # compile and warm caches
-    ours_per_iter = (median_time(ours(1 + iterations), repeats) - median_time(ours(1), repeats)) / iterations
-    theirs_per_iter = median_time(theirs, repeats) / iterations
-    return ours_per_iter, theirs_per_iter
+    return ours, median_time(theirs, repeats) / iterations
 
 
 def jdbn3_inference_ms(model, speech, repeats):
@@ -101,6 +100,19 @@ def jdbn1_inference_ms(model, speech, repeats):
                   1e3 * median_time(lambda: m.engine.posteriors(log_obs, starts), repeats)) for m in (model, naive))
 
 
+def factorial_engine_ms(n_head, n_eyebrow, frames, repeats):
+    """(Kronecker, naive) forward-backward ms on random parameters, to show how the gap grows with the grid."""
+    rng = np.random.default_rng(2)
+    engine = make_model("jdbn1", n_head=n_head, n_eyebrow=n_eyebrow).engine
+    engine.set_arrays({"pi_h": rng.dirichlet(np.ones(n_head)), "a_h": rng.dirichlet(np.ones(n_head), n_head),
+                       "pi_e": rng.dirichlet(np.ones(n_eyebrow)), "a_e": rng.dirichlet(np.ones(n_eyebrow), n_eyebrow)})
+    naive = Chain(engine.n_states, [])
+    naive.startprob, naive.transmat = engine.joint()
+    log_obs = rng.normal(scale=3.0, size=(frames, engine.n_states))
+    starts = np.array([0, frames])
+    return tuple(1e3 * median_time(lambda: e.posteriors(log_obs, starts), repeats) for e in (engine, naive))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="40 sequences and fewer repeats (smoke run)")
@@ -128,6 +140,9 @@ def main(argv=None):
               f"{naive[0]:.3f} ms; speed-up {naive[0] / ours[0]:.1f}x (target <= 3 ms)")
         print(f"jDBN-1 forward-backward alone: Kronecker {ours[1]:.3f} ms; naive 80x80 {naive[1]:.3f} ms; "
               f"speed-up {naive[1] / ours[1]:.1f}x")
+        ours, naive = factorial_engine_ms(16, 16, 600, 10 if args.quick else 30)
+        print(f"jDBN-1 forward-backward at 16x16 states (random parameters): Kronecker {ours:.3f} ms; "
+              f"naive 256x256 {naive:.3f} ms; speed-up {naive / ours:.1f}x")
 
 
 if __name__ == "__main__":

@@ -230,16 +230,20 @@ class DBN(Stored):
         jacobian = self._log_jacobian(self.blocks, len(Z))
         self.history_, self.converged_ = [], False
         for _ in range(self.n_iter):
-            loglik, gamma, stats = self.engine.posteriors(features.log_observations(), starts, want_stats=True)
-            self.history_.append(float(loglik + jacobian))
-            self.engine.update(stats)
-            features.m_step(gamma, self.covariance_floor)
+            self.history_.append(self.em_step(features, starts) + jacobian)
             if len(self.history_) > 1 and abs(self.history_[-1] - self.history_[-2]) <= self.tol * abs(self.history_[-2]):
                 self.converged_ = True
                 break
         self.fit_seconds_ = time.perf_counter() - started
         self.metadata = dict(metadata or {}, n_sequences=len(starts) - 1, n_frames=int(len(Z)))
         return self
+
+    def em_step(self, features, starts):
+        """One EM iteration on StackedFeatures of standardised data; returns the log-likelihood before it."""
+        loglik, gamma, stats = self.engine.posteriors(features.log_observations(), starts, want_stats=True)
+        self.engine.update(stats)
+        features.m_step(gamma, self.covariance_floor)
+        return float(loglik)
 
     def score(self, data):
         """Total log-likelihood of fully observed sequences (same input as ``fit``)."""

@@ -1,5 +1,6 @@
 """`python -m synthesis models train/info` on the shared tiny synthetic corpus."""
 import numpy as np
+import pytest
 
 from synthesis.__main__ import main
 from synthesis.corpus import open_corpus
@@ -28,3 +29,12 @@ def test_train_saves_a_model_with_its_corpus_seed_and_split(tiny_corpus, tmp_pat
     capsys.readouterr()
     main(["models", "info", str(out)])
     assert corpus.metadata["corpus_id"] in capsys.readouterr().out
+
+
+def test_train_names_an_unknown_speaker_and_bad_states(tiny_corpus, tmp_path):
+    base = ["models", "train", "--corpus", str(tiny_corpus), "--model", "jdbn3", "--out", str(tmp_path / "m.npz")]
+    with pytest.raises(SystemExit, match="no speaker 'Ses09X'"):
+        main(base + ["--speaker", "Ses09X"])
+    with pytest.raises(SystemExit, match="--states: expected name=integer, got 'n_states=x'"):
+        main(base + ["--speaker", "Ses01F", "--states", "n_states=x"])
+    assert not (tmp_path / "m.npz").exists()
