@@ -190,7 +190,8 @@ def _skin(rows=100, cols=88):
     X, Z = _section(Y, A)
     front = smoothstep((np.cos(A) - 0.2) / 0.5)
     Z = Z + front * _front_relief(X, Y)
-    hair = smoothstep((Y - _hairline(A)) / 0.010)
+    # a softer edge on the sides, where the columns are sparse
+    hair = smoothstep((Y - _hairline(A)) / (0.008 + 0.014 * np.abs(np.sin(A))))
     hair_volume = 0.006 * hair * smoothstep((Y - _hairline(A)) / 0.02)
     normal = np.stack([np.sin(A), np.zeros_like(A), np.cos(A)], -1)
     V = np.stack([X, Y, Z], -1) + hair_volume[..., None] * normal

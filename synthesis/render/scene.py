@@ -35,8 +35,6 @@ class FrameRenderer:
             positions=np.zeros((n_vertices, 3), np.float32),
             color_0=np.ones((n_vertices, 4), np.float32),
             indices=np.asarray(faces, np.uint32), material=material, mode=pyrender.GLTF.TRIANGLES)
-        # bounds are only used for shadows and clipping planes: give the head's extent, not zeros
-        self._primitive._bounds = np.array([[-0.25, -0.35, -0.15], [0.25, 0.2, 0.15]])
         self._scene.add(pyrender.Mesh([self._primitive]))
         pose = np.eye(4)
         pose[:3, 3] = CAMERA_POSITION
