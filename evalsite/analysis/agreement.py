@@ -45,7 +45,7 @@ def krippendorff_alpha_interval(data):
     d_observed = (within / (m - 1)).sum() / n
     values = x[present]
     d_expected = 2 * (n * (values ** 2).sum() - values.sum() ** 2) / (n * (n - 1))
-    return 1.0 - d_observed / d_expected
+    return 1.0 - d_observed / d_expected if d_expected > 0 else np.nan
 
 
 def target_matrix(ratings):
@@ -73,8 +73,10 @@ def agreement(ratings):
     # scores, so the cross-check runs both implementations on scores rounded to 0.1 (51 values).
     rounded = np.round(data, 1)
     result["alpha_interval_rounded"] = krippendorff_alpha_interval(rounded)
-    result["alpha_interval_rounded_krippendorff_pkg"] = float(
-        krippendorff.alpha(reliability_data=rounded, level_of_measurement="interval"))
+    # Alpha is undefined (0/0) when every score is the same value.
+    result["alpha_interval_rounded_krippendorff_pkg"] = float(krippendorff.alpha(
+        reliability_data=rounded, level_of_measurement="interval")) if len(np.unique(rounded[~np.isnan(rounded)])) > 1 \
+        else np.nan
     return result
 
 

@@ -31,19 +31,25 @@ def analyze_ratings(ratings, seed=0, n_boot=2000):
     if data["condition"].nunique() < 2 or out["n_raters"] < 2:
         out["skipped"] = "fewer than two conditions or raters"
         return out
-    out["anova"] = rt.one_way_anova(data)
-    out["summary"] = rt.condition_summary(data)
-    out["tukey"] = rt.tukey_hsd(data)
-    out["pairwise_t"] = rt.pairwise_ttests(data)
-    out["bootstrap"] = rt.bootstrap_means(data, n_boot=n_boot, seed=seed)
-    out["rm_anova"] = rt.rm_anova(data)
-    fw = rt.friedman_wilcoxon(data)
-    out["friedman"], out["wilcoxon"] = fw["friedman"], fw["wilcoxon"]
-    out["mixed_model"] = rt.mixed_model(data)
-    out["agreement"] = agreement.agreement(data)
-    mismatch = rt.matched_vs_mismatched(ratings)
-    if mismatch is not None:
-        out["mismatch"] = mismatch
+    steps = {
+        "anova": lambda: rt.one_way_anova(data), "summary": lambda: rt.condition_summary(data),
+        "tukey": lambda: rt.tukey_hsd(data), "pairwise_t": lambda: rt.pairwise_ttests(data),
+        "bootstrap": lambda: rt.bootstrap_means(data, n_boot=n_boot, seed=seed), "rm_anova": lambda: rt.rm_anova(data),
+        "friedman_wilcoxon": lambda: rt.friedman_wilcoxon(data), "mixed_model": lambda: rt.mixed_model(data),
+        "agreement": lambda: agreement.agreement(data), "mismatch": lambda: rt.matched_vs_mismatched(ratings),
+    }
+    for key, step in steps.items():
+        # Degenerate data (one value everywhere, a singular design) make single analyses undefined;
+        # the report says which and why instead of failing as a whole.
+        try:
+            value = step()
+        except (ValueError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+            out.setdefault("not_computed", {})[key] = f"{type(exc).__name__}: {exc}"
+            continue
+        if key == "friedman_wilcoxon":
+            out["friedman"], out["wilcoxon"] = value["friedman"], value["wilcoxon"]
+        elif value is not None:
+            out[key] = value
     return out
 
 
@@ -99,25 +105,37 @@ def statements(block):
         a = r["anova"]
         out.append(f"One-way ANOVA of score by condition: {format_f(a['f'], a['df1'], a['df2'], a['p'])}, "
                    f"\u03b7\u00b2 = {a['eta2']:.3f}.")
+    if "tukey" in r:
         tukey = r["tukey"].set_index(["a", "b"])
         for a_, b_ in (("separate", "jdbn3"), ("original", "jdbn3"), ("original", "separate")):
             if (a_, b_) in tukey.index:
                 row = tukey.loc[(a_, b_)]
                 out.append(f"Tukey HSD {condition_name(b_)} \u2212 {condition_name(a_)}: "
                            f"{row['diff']:+.3f}, {format_p(row['p_adj'], floor=rt.TUKEY_P_FLOOR)} (adjusted).")
+    if "rm_anova" in r:
         m = r["rm_anova"]
         out.append(f"Repeated-measures ANOVA on rater means: {format_f(m['f'], m['df1'], m['df2'], m['p'])}, "
                    f"partial \u03b7\u00b2 = {m['partial_eta2']:.3f} (Greenhouse-Geisser \u03b5 = "
                    f"{m['gg_epsilon']:.3f}, {format_p(m['p_gg'])}).")
+    if "mixed_model" in r:
         mm = r["mixed_model"]
+        caveat = "" if mm["converged"] and not mm["warnings"] else \
+            f" (fit warnings: {'; '.join(mm['warnings']) or 'did not converge'})"
         out.append(f"Mixed model (rater and sentence random intercepts), Wald test of condition: "
-                   f"{format_chi2(mm['wald_chi2'], mm['wald_df'], mm['wald_p'])}.")
+                   f"{format_chi2(mm['wald_chi2'], mm['wald_df'], mm['wald_p'])}; variances rater "
+                   f"{mm['var_rater']:.3f}, sentence {mm['var_sentence']:.3f}, residual {mm['var_residual']:.3f}"
+                   f"{caveat}.")
+    if "friedman" in r:
         f = r["friedman"]
         out.append(f"Friedman test on rater means: {format_chi2(f['chi2'], f['df'], f['p'])}.")
+    if "icc2_1" in r.get("agreement", {}):
         ag = r["agreement"]
-        if "icc2_1" in ag:
-            out.append(f"Inter-rater agreement: ICC(2,1) = {ag['icc2_1']:.3f}, ICC(2,k) = {ag['icc2_k']:.3f} "
-                       f"(k = {ag['k_judges']}); Krippendorff's \u03b1 (interval) = {ag['alpha_interval']:.3f}.")
+        out.append(f"Inter-rater agreement: ICC(2,1) = {ag['icc2_1']:.3f}, ICC(2,k) = {ag['icc2_k']:.3f} "
+                   f"(k = {ag['k_judges']}); Krippendorff's \u03b1 (interval) = {ag['alpha_interval']:.3f}.")
+    for key, why in r.get("not_computed", {}).items():
+        out.append(f"Not computed: {key} ({why}).")
+    if "skipped" in r:
+        out.append(f"Ratings not analysed: {r['skipped']}.")
     if "mismatch" in r:
         mm = r["mismatch"]
         out.append(f"{condition_name(mm['condition'])} matched vs mismatched: "
@@ -162,7 +180,7 @@ def paper_comparison(block):
         m = r["mismatch"]
         rows.append(("jDBN-3 matched vs mismatched", PAPER["mismatch"], format_f(m["f"], m["df1"], m["df2"], m["p"])))
     pairs = p.get("pairs")
-    if pairs is not None and "jdbn3-separate" in set(pairs["pair"]):
+    if pairs is not None and len(pairs) and "jdbn3-separate" in set(pairs["pair"]):
         row = pairs.set_index("pair").loc["jdbn3-separate"]
         rows.append(("jDBN-3 chosen over Separate", PAPER["jdbn3-separate"],
                      f"{format_pct(row['prop_first'])}, 95% CI "

@@ -166,7 +166,8 @@ def _parse(df, parsers, source, lines):
 
 _RATINGS_PARSERS = {
     "rater": _strings, "sentence": _strings, "condition": _conditions,
-    "score": partial(_numbers, low=SCORE_RANGE[0], high=SCORE_RANGE[1]), "mismatched": partial(_booleans, default=False),
+    "score": partial(_numbers, low=SCORE_RANGE[0], high=SCORE_RANGE[1], required=False),
+    "mismatched": partial(_booleans, default=False),
 }
 _PREFERENCES_PARSERS = {
     "rater": _strings, "sentence": _strings, "left": _conditions, "right": _conditions,
@@ -175,8 +176,17 @@ _PREFERENCES_PARSERS = {
 
 
 def clean_ratings(df, source="ratings", lines=None):
-    """Validate a ratings frame and return a normalised copy (condition codes, float scores, bool mismatched)."""
-    return _parse(df, _RATINGS_PARSERS, source, lines)[0]
+    """Validate a ratings frame and return a normalised copy (condition codes, float scores, bool mismatched).
+
+    A score may be empty only where playback failed (the rater could not answer; such rows are never analysed).
+    """
+    out, lines = _parse(df, _RATINGS_PARSERS, source, lines)
+    failed = out["playback_failed"].astype(bool) if "playback_failed" in out else False
+    missing = np.flatnonzero(out["score"].isna() & ~failed)
+    if len(missing):
+        raise TableError(source, "empty score (allowed only where playback_failed is true)", line=lines[missing[0]],
+                         column="score")
+    return out
 
 
 def clean_preferences(df, source="preferences", lines=None):

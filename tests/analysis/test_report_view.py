@@ -5,7 +5,7 @@ import pytest
 from django.contrib.auth.models import User
 from django.urls import reverse
 
-from evalsite.studies.simulate import simulate
+from evalsite.studies.simulate import EffectModel, simulate
 from tests.studies.factories import make_stimulus_set, make_study
 
 
@@ -36,7 +36,8 @@ def test_no_answers_yet(client, study):
 
 
 def test_report_from_simulated_raters_with_downloads(client, study, tmp_path):
-    runs = simulate(study, 3, seed=1)
+    # Lapses on attention checks and failed playback: the export's empty scores and failures must flow through.
+    runs = simulate(study, 3, effect=EffectModel(lapse=0.5, playback_failure=0.05), seed=1)
     assert all(not run.errors for run in runs)
     staff(client)
     response = client.get(reverse("analysis_report", args=[study.slug]))
@@ -47,6 +48,8 @@ def test_report_from_simulated_raters_with_downloads(client, study, tmp_path):
     results = json.loads(b"".join(client.get(reverse("analysis_download", args=[study.slug, "results.json"]))
                                   .streaming_content))
     assert results["meta"]["synthetic"] is True and results["all_raters"]["ratings"]["n_raters"] == 3
+    table = results["screening_table"]
+    assert sum(row["playback_failures"] for row in table) > 0 and sum(row["attention_checks"] for row in table) >= 9
     pdf = client.get(reverse("analysis_download", args=[study.slug, "report.pdf"]))
     assert pdf.status_code == 200 and b"".join(pdf.streaming_content).startswith(b"%PDF")
     assert 'attachment; filename="report.pdf"' in pdf["Content-Disposition"]

@@ -44,6 +44,14 @@ def test_ratings_errors_name_file_line_column(tmp_path, body, line, column, word
     assert str(err.value).startswith(f"{path}, line {line}, column '{column}': ") and words in str(err.value)
 
 
+def test_empty_score_only_where_playback_failed(tmp_path):
+    head = "rater,sentence,condition,score,mismatched,playback_failed\n"
+    frame = read_ratings_csv(write(tmp_path, "r.csv", head + "a,s,jdbn3,,False,True\na,t,jdbn3,2,False,False\n"))
+    assert frame["score"].isna().tolist() == [True, False]
+    with pytest.raises(TableError, match=r"line 3, column 'score': empty score"):
+        read_ratings_csv(write(tmp_path, "r.csv", head + "a,s,jdbn3,1,False,False\na,t,jdbn3,,False,False\n"))
+
+
 def test_missing_column_and_missing_file(tmp_path):
     path = write(tmp_path, "r.csv", "rater,sentence,condition,mismatched\na,s,jdbn3,False\n")
     with pytest.raises(TableError, match=r"r\.csv, line 1, column 'score': missing required column\(s\) score"):
