@@ -31,6 +31,8 @@ def resample_faps(faps, fps, video_fps, n_frames):
     faps = np.nan_to_num(np.asarray(faps, float))
     if faps.ndim != 2 or faps.shape[1] != N_FAPS or len(faps) == 0:
         raise ValueError(f"faps must have shape (T, {N_FAPS}) with T > 0, got {faps.shape}")
+    if not (fps > 0 and video_fps > 0):
+        raise ValueError(f"frame rates must be positive, got fps={fps!r}, video_fps={video_fps!r}")
     src = np.arange(len(faps)) / float(fps)
     dst = np.arange(n_frames) / float(video_fps)
     return np.stack([np.interp(dst, src, faps[:, k]) for k in range(N_FAPS)], axis=1)

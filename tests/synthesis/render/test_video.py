@@ -75,3 +75,16 @@ def test_a_bad_wav_is_reported_with_its_name(tmp_path):
     with pytest.raises(ValueError, match="broken.wav"):
         render_video(np.zeros((4, 68)), 120, bad, tmp_path / "x.mp4", size=(160, 120))
     assert not (tmp_path / "x.mp4").exists()
+
+
+def test_faps_are_resampled_linearly_to_the_video_frame_times_and_padded_with_the_last():
+    from synthesis.render import resample_faps
+
+    faps = np.zeros((13, 68))
+    faps[:, 2] = np.arange(13) * 10.0          # 120 fps: value 10 per 1/120 s
+    out = resample_faps(faps, 120, 30, 6)
+    np.testing.assert_allclose(out[:, 2], [0, 40, 80, 120, 120, 120])  # t = 0, 1/30, ...; held past 0.1 s
+    assert out.shape == (6, 68)
+    np.testing.assert_allclose(resample_faps(faps, 120, 240, 3)[:, 2], [0, 5, 10])
+    with pytest.raises(ValueError, match=r"shape \(T, 68\)"):
+        resample_faps(np.zeros((5, 60)), 120, 30, 3)
