@@ -121,7 +121,8 @@ def main(argv=None):
     rng = np.random.default_rng(0)
     data = synthetic_sequences(rng, n_sequences, 600)
     frames = sum(len(seq[0]) for seq in data)
-    print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); medians of thread CPU time")
+    print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); "
+          "medians of thread CPU time")
     with threadpool_limits(1):
         ours, theirs = em_seconds_per_iteration(data, iterations, repeats)
         print(f"jDBN-3 EM (12 states): {ours:.3f} s/iter; hmmlearn GaussianHMM(full, 15-D): {theirs:.3f} s/iter; "

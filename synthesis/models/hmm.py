@@ -124,7 +124,7 @@ class Chain:
 
     def filter(self, log_obs):
         """(loglik, alpha (T, n)) for one sequence: forward filtering only."""
-        return kernels.chain_forward(log_obs, _one_sequence(log_obs), self.startprob, self.transmat)
+        return kernels.chain_forward(log_obs, one_sequence(log_obs), self.startprob, self.transmat)
 
     def viterbi(self, log_obs):
         with np.errstate(divide="ignore"):
@@ -146,7 +146,8 @@ class Chain:
         self.startprob, self.transmat = arrays["startprob"], arrays["transmat"]
 
 
-def _one_sequence(log_obs):
+def one_sequence(log_obs):
+    """``starts`` for a single sequence of len(log_obs) frames."""
     return np.array([0, len(log_obs)], dtype=np.int64)
 
 
@@ -154,6 +155,9 @@ class DBN(Stored):
     """A hidden-state engine with Gaussian emission blocks, trained by EM with every stream observed.
 
     Subclasses set ``name``, build ``engine`` and ``blocks`` and report their state counts in ``states``.
+    Options: ``n_iter`` EM iterations at most; stop once the log-likelihood changes by at most ``tol`` times
+    its magnitude; ``covariance_floor`` is added to every covariance's diagonal in standardised units
+    (a fraction of each column's training variance). The seed drives the k-means initialisation.
     """
 
     name = None
@@ -171,6 +175,7 @@ class DBN(Stored):
         self.converged_ = False
         self.fit_seconds_ = 0.0
         self.metadata = {}
+        self._speech_cache = None
 
     # --- structure -----------------------------------------------------------------------------------
     @property
@@ -231,9 +236,11 @@ class DBN(Stored):
         self.history_, self.converged_ = [], False
         for _ in range(self.n_iter):
             self.history_.append(self.em_step(features, starts) + jacobian)
-            if len(self.history_) > 1 and abs(self.history_[-1] - self.history_[-2]) <= self.tol * abs(self.history_[-2]):
-                self.converged_ = True
-                break
+            if len(self.history_) > 1:
+                previous, current = self.history_[-2:]
+                if abs(current - previous) <= self.tol * abs(previous):
+                    self.converged_ = True
+                    break
         self.fit_seconds_ = time.perf_counter() - started
         self.metadata = dict(metadata or {}, n_sequences=len(starts) - 1, n_frames=int(len(Z)))
         return self
@@ -257,7 +264,7 @@ class DBN(Stored):
     def speech_blocks(self):
         """The blocks' marginals on the speech columns (O^P, Eq 9): head and eyebrow integrated out."""
         key = [(block.means, block.covars) for block in self.blocks]
-        cached = getattr(self, "_speech_cache", None)
+        cached = self._speech_cache
         if cached is None or any(a is not b or c is not d for (a, c), (b, d) in zip(cached[0], key)):
             marginals = [block.marginal(SPEECH) for block in self.blocks if np.isin(block.columns, SPEECH).any()]
             self._speech_cache = (key, marginals)
@@ -276,7 +283,7 @@ class DBN(Stored):
             if causal:
                 _, post = self.engine.filter(log_obs)
             else:
-                _, post, _ = self.engine.posteriors(log_obs, _one_sequence(log_obs))
+                _, post, _ = self.engine.posteriors(log_obs, one_sequence(log_obs))
             if not hard:
                 return post
             path = post.argmax(axis=1)
@@ -336,4 +343,5 @@ class DBN(Stored):
                 "converged": self.converged_, "fit_seconds": self.fit_seconds_, "metadata": self.metadata}
 
     def set_fit_state(self, config):
-        self.converged_, self.fit_seconds_, self.metadata = config["converged"], config["fit_seconds"], config["metadata"]
+        self.converged_, self.fit_seconds_ = config["converged"], config["fit_seconds"]
+        self.metadata = config["metadata"]

@@ -9,8 +9,8 @@ import numpy as np
 
 from . import kernels
 from .gaussian import GaussianBlock
-from .hmm import (DBN, EYEBROW, HEAD, SPEECH, _one_sequence, kmeans, label_transitions, reestimate_transitions,
-                  sample_chain)
+from .hmm import DBN, EYEBROW, HEAD, SPEECH, one_sequence, label_transitions, reestimate_transitions, sample_chain
+from .kmeans import kmeans
 
 
 class FactorialChain:
@@ -53,7 +53,7 @@ class FactorialChain:
         return loglik, gamma, (xi_h, xi_e, first)
 
     def filter(self, log_obs):
-        return kernels.factorial_forward(log_obs, _one_sequence(log_obs), self.pi_h, self.a_h, self.pi_e, self.a_e)
+        return kernels.factorial_forward(log_obs, one_sequence(log_obs), self.pi_h, self.a_h, self.pi_e, self.a_e)
 
     def viterbi(self, log_obs):
         with np.errstate(divide="ignore"):

@@ -1,8 +1,9 @@
 """Compiled recursions for one ergodic chain (Eqs 3-7, 11-12) and for the factorial pair of jDBN-1.
 
 Everything works on scaled probabilities: each frame's log observation densities are shifted by their
-maximum before exponentiation (in numpy, whose exp is vectorised) and every alpha is renormalised (Eqs 4 and 6), so sequences of any length
-stay finite; the log-likelihood is the sum of the shifts and of the log normalisers.
+maximum before exponentiation (in numpy, whose exp is vectorised) and every alpha is renormalised
+(Eqs 4 and 6), so sequences of any length stay finite; the log-likelihood is the sum of the shifts and
+of the log normalisers.
 
 Sequences are stacked along axis 0 and delimited by ``starts`` (L + 1,), as in hmmlearn's ``lengths``.
 Factorial states are flattened as ``i * ne + j`` for head state i and eyebrow state j.
