@@ -91,7 +91,7 @@ def stage_figures(n, repeats):
     # the baseline needs its own process: pyrender's EGL teardown ends every context of the process
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
         for size in SIZES:
-            out[f"baseline pyrender lit shader {size[0]}x{size[1]}"] = pool.submit(_lit_baseline, n, size).result()
+            out[f"baseline pyrender lit shader {size[0]}x{size[1]}"] = pool.submit(_lit_baseline, min(n, 20), size).result()
     return out
 
 
