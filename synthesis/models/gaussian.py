@@ -79,9 +79,10 @@ class GaussianBlock:
 
     def update(self, totals, moments, floor):
         """Eqs 13-14 from the responsibility totals (K,) and moments resp^T phi (K, p); ``floor`` is added
-        to every covariance's diagonal."""
+        to every covariance's diagonal. A component no frame supports keeps its parameters."""
         d = self.dim
-        weight = np.maximum(totals, 1e-300)[:, None]
+        alive = totals > 1e-10 * max(totals.sum(), 1e-300)
+        weight = np.where(alive, totals, 1.0)[:, None]
         means = moments[:, :d] / weight
         second = np.zeros((self.n_components, d, d))
         a, b = self._upper
@@ -89,7 +90,8 @@ class GaussianBlock:
         second[:, b, a] = second[:, a, b]
         covars = second - means[:, :, None] * means[:, None, :]
         covars += floor * np.eye(d)
-        self.means, self.covars = means, covars
+        self.means = np.where(alive[:, None], means, self.means)
+        self.covars = np.where(alive[:, None, None], covars, self.covars)
 
     def marginal(self, columns):
         """The block's Gaussians restricted to the given observation columns (marginalising the rest out)."""
