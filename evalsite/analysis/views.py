@@ -5,7 +5,6 @@ answers give a new report and a reload of unchanged data reuses the old one.
 """
 import hashlib
 import json
-import re
 
 from django.conf import settings
 from django.http import FileResponse, Http404
@@ -13,35 +12,21 @@ from django.shortcuts import get_object_or_404, render
 from django.urls import reverse
 
 from evalsite.lib import staff_required
-from evalsite.studies.export import preferences_frame, ratings_frame
-from evalsite.studies.models import RATING, Study
+from evalsite.studies.models import Study
 
 from .report import build_report
-
-SIMULATED_RATER = re.compile(r"(^|:)sim-")
-
-
-def study_label(study):
-    """(label, synthetic): the corpus, and whether the corpus or any rater is synthetic or simulated."""
-    stimulus_set = study.stimulus_set
-    simulated = sum(1 for e in study.raters.values_list("external_id", flat=True) if SIMULATED_RATER.search(e))
-    parts = [f"{'synthetic corpus ' if stimulus_set.corpus_synthetic else ''}{stimulus_set.corpus_id}"]
-    if simulated:
-        parts.append(f"{simulated} simulated raters")
-    return ", ".join(parts), bool(stimulus_set.corpus_synthetic or simulated)
-
+from .sources import study_frames
 
 def study_report_dir(study):
     """Build the study's report if its data changed; return the folder, or None when nothing is answered."""
-    frame = ratings_frame(study) if study.kind == RATING else preferences_frame(study)
-    if not len(frame):
+    ratings, preferences, label, synthetic = study_frames([study])
+    frame = ratings if ratings is not None else preferences
+    if frame is None:
         return None
-    label, synthetic = study_label(study)
     digest = hashlib.sha256(frame.to_csv(index=False).encode() + label.encode()).hexdigest()[:20]
     out = settings.VAR_DIR / "reports" / study.slug / digest
     if not (out / "report_context.json").exists():
-        data = {"ratings_df": frame} if study.kind == RATING else {"preferences_df": frame}
-        build_report(out_dir=out, label=label, synthetic=synthetic, seed=study.seed, **data)
+        build_report(ratings, preferences, out, label=label, synthetic=synthetic, seed=study.seed)
     return out
 
 

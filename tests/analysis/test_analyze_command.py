@@ -43,3 +43,24 @@ def test_analyze_names_file_line_and_column(csvs, tmp_path):
         call_command("analyze", "--preferences", str(csvs[1]), "--out", str(tmp_path / "x"))
     with pytest.raises(CommandError, match="give --ratings"):
         call_command("analyze", "--out", str(tmp_path / "x"))
+
+
+def test_analyze_studies_from_the_database(db, tmp_path, capsys):
+    from evalsite.studies.simulate import simulate as simulate_raters
+    from tests.studies.factories import make_stimulus_set, make_study
+
+    stimulus_set = make_stimulus_set("cmd-set", speakers=2, sentences=2)
+    rating = make_study(stimulus_set, "rating", sessions=1)
+    preference = make_study(stimulus_set, "preference", sessions=1, sentences=2)
+    simulate_raters(rating, 2, seed=3)
+    simulate_raters(preference, 2, seed=4)
+    out = tmp_path / "db"
+    call_command("analyze", "--study", rating.slug, "--study", preference.slug, "--out", str(out), "--bootstrap", "50")
+    results = json.loads((out / "results.json").read_text())
+    assert results["meta"]["synthetic"] is True
+    assert "rating-study: synthetic corpus synthetic-test, 2 simulated raters" in results["meta"]["label"]
+    raters = {row["rater"] for row in results["screening_table"]}
+    assert raters == {"rating-study/r000", "rating-study/r001", "preference-study/r000", "preference-study/r001"}
+    assert results["all_raters"]["preferences"]["n_raters"] == 2
+    with pytest.raises(CommandError, match="no such study: nope"):
+        call_command("analyze", "--study", "nope", "--out", str(out))

@@ -14,6 +14,9 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("--ratings", help="CSV with at least rater,sentence,condition,score,mismatched")
         parser.add_argument("--preferences", help="CSV with at least rater,sentence,left,right,chosen")
+        parser.add_argument("--study", action="append", default=[], metavar="SLUG",
+                            help="analyse a study in the database instead of CSV (repeat for a rating and a "
+                                 "preference study); labelled from its stimulus set and raters")
         parser.add_argument("--out", required=True, help="output folder")
         parser.add_argument("--exclude-screened", action="store_true",
                             help="make the screened rater set the primary analysis (both are always computed)")
@@ -30,16 +33,34 @@ class Command(BaseCommand):
         parser.add_argument("--max-playback-failure-rate", type=float, default=defaults.max_playback_failure_rate)
 
     def handle(self, *args, **opts):
-        if not opts["ratings"] and not opts["preferences"]:
-            raise CommandError("give --ratings FILE.csv, --preferences FILE.csv or both")
-        try:
-            ratings = read_ratings_csv(opts["ratings"]) if opts["ratings"] else None
-            preferences = read_preferences_csv(opts["preferences"]) if opts["preferences"] else None
-        except TableError as exc:
-            raise CommandError(str(exc)) from None
+        label, synthetic = opts["label"], True if opts["synthetic"] else None
+        if opts["study"]:
+            ratings, preferences, study_label, study_synthetic = self.studies(opts["study"])
+            label, synthetic = label or study_label, synthetic or study_synthetic or None
+        elif not opts["ratings"] and not opts["preferences"]:
+            raise CommandError("give --ratings FILE.csv, --preferences FILE.csv or both (or --study SLUG)")
+        else:
+            try:
+                ratings = read_ratings_csv(opts["ratings"]) if opts["ratings"] else None
+                preferences = read_preferences_csv(opts["preferences"]) if opts["preferences"] else None
+            except TableError as exc:
+                raise CommandError(str(exc)) from None
         rules = ScreeningRules(opts["max_attention_failures"], opts["min_score_sd"], opts["min_median_rt_ms"],
                                opts["max_playback_failure_rate"])
-        html = build_report(ratings, preferences, opts["out"], label=opts["label"], seed=opts["seed"],
-                            synthetic=True if opts["synthetic"] else None, exclude_screened=opts["exclude_screened"],
+        html = build_report(ratings, preferences, opts["out"], label=label, seed=opts["seed"],
+                            synthetic=synthetic, exclude_screened=opts["exclude_screened"],
                             tie_rule=opts["tie_rule"], rules=rules, n_boot=opts["bootstrap"])
         self.stdout.write(f"wrote {html}")
+
+    def studies(self, slugs):
+        from evalsite.analysis.sources import study_frames
+        from evalsite.studies.models import Study
+
+        found = {s.slug: s for s in Study.objects.filter(slug__in=slugs)}
+        missing = [slug for slug in slugs if slug not in found]
+        if missing:
+            raise CommandError(f"no such study: {', '.join(missing)}")
+        ratings, preferences, label, synthetic = study_frames([found[slug] for slug in slugs])
+        if ratings is None and preferences is None:
+            raise CommandError(f"no answers yet in {', '.join(slugs)}")
+        return ratings, preferences, label, synthetic
