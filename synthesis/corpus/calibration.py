@@ -4,6 +4,7 @@ Per utterance with motion, the first canonical correlations of the marker-derive
 (``synthesis.evaluate.metrics.original_metrics`` on ``synthesis.features.extract_streams``), then
 mean and std per speaker averaged over speakers, as the paper does (Section VI-B1).
 """
+from ..evaluate.cca import first_canonical_correlation
 from ..evaluate.metrics import original_metrics, summarize
 from ..parallel import run_tasks
 
@@ -17,37 +18,50 @@ METRICS = tuple(key for key, *_ in PAIRS)
 
 
 def speaker_rows(root, speaker):
-    """One row per utterance of ``speaker`` with motion: speaker, utterance and the three CCAs."""
+    """One row per utterance of ``speaker`` with motion: speaker, utterance, the three CCAs, and
+    the same CCAs with the partner stream taken from the speaker's next utterance (``*_shuffled``,
+    truncated to the shorter length): the chance level of a per-utterance CCA on slow signals."""
     from ..features import extract_streams
     from . import open_corpus
 
     corpus = open_corpus(root)
+    utts = corpus.utterances(speaker)
+    streams = [extract_streams(corpus, utt) for utt in utts]
     rows = []
-    for utt in corpus.utterances(speaker):
-        streams = extract_streams(corpus, utt)
+    for i, (utt, own) in enumerate(zip(utts, streams)):
+        other = streams[(i + 1) % len(streams)]
+        n = min(len(own), len(other))
         rows.append({"speaker": speaker, "utterance": utt.id,
-                     **original_metrics(streams.speech, streams.head, streams.eyebrow)})
+                     **original_metrics(own.speech, own.head, own.eyebrow),
+                     "cca_he_shuffled": first_canonical_correlation(own.head[:n], other.eyebrow[:n]),
+                     "cca_hs_shuffled": first_canonical_correlation(other.speech[:n], own.head[:n]),
+                     "cca_es_shuffled": first_canonical_correlation(other.speech[:n], own.eyebrow[:n])})
     return rows
 
 
 def original_row(corpus, jobs=1, dask=None):
-    """``(summary, rows)``: ``summarize`` output for the three metrics, and the per-utterance rows."""
+    """``(summary, rows)``: ``summarize`` output for the three metrics and their shuffled
+    baselines, and the per-utterance rows."""
     per_speaker = run_tasks(speaker_rows, [(corpus.root, s) for s in corpus.speakers()], jobs=jobs, dask=dask,
                             desc="calibration CCA per speaker")
     rows = [row for rows in per_speaker for row in rows]
-    return summarize(rows, metrics=METRICS), rows
+    return summarize(rows, metrics=METRICS + tuple(f"{m}_shuffled" for m in METRICS)), rows
 
 
 def format_table(summary, label, markdown=False):
-    """The Original row beside IEMOCAP's targets, as aligned text or a Markdown table."""
-    head = ("pair", label, "IEMOCAP (paper, Table I)")
-    body = [(title, f"{summary[key]['mean']:.2f} ({summary[key]['std']:.3f})", f"{mean:.2f} ({std:.3f})")
+    """The Original row beside IEMOCAP's targets and the shuffled baseline, as text or Markdown."""
+    head = ("pair", label, "IEMOCAP (paper, Table I)", "shuffled baseline (this corpus)")
+    body = [(title, _cell(summary[key]), f"{mean:.2f} ({std:.3f})", _cell(summary[f"{key}_shuffled"]))
             for key, title, mean, std in PAIRS]
     if markdown:
         rows = ["| " + " | ".join(r) + " |" for r in [head] + body]
-        return "\n".join(rows[:1] + ["|---|---|---|"] + rows[1:])
-    widths = [max(len(r[i]) for r in [head] + body) for i in range(3)]
+        return "\n".join(rows[:1] + ["|---|---|---|---|"] + rows[1:])
+    widths = [max(len(r[i]) for r in [head] + body) for i in range(len(head))]
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in [head] + body)
+
+
+def _cell(stats):
+    return f"{stats['mean']:.2f} ({stats['std']:.3f})"
 
 
 def per_speaker_table(rows):
@@ -60,5 +74,31 @@ def per_speaker_table(rows):
     for speaker, members in sorted(by_speaker.items()):
         stats = summarize(members, metrics=METRICS)
         lines.append(f"| {speaker} | {len(members)} | "
-                     + " | ".join(f"{stats[key]['mean']:.2f} ({stats[key]['std']:.3f})" for key in METRICS) + " |")
+                     + " | ".join(_cell(stats[key]) for key in METRICS) + " |")
+    return "\n".join(lines)
+
+
+def markdown_report(corpus, summary, rows):
+    """docs/calibration.md: provenance, the table, what the baseline means, per-speaker values."""
+    meta = corpus.metadata
+    lines = ["# Calibration: Table I, Original row", "",
+             f"Computed by `python -m synthesis corpus calibrate --corpus DIR --markdown FILE` on "
+             f"**{corpus.label}**: {len(corpus.speakers())} speakers, {len(rows)} utterances with motion."]
+    if meta.get("synthetic"):
+        lines += ["", f"The corpus is SYNTHETIC (generator `{meta.get('generator')}` version "
+                      f"{meta.get('generator_version')}, seed {meta.get('seed')}, espeak-ng "
+                      f"{meta.get('espeak_ng_version')}), regenerated byte for byte by", "",
+                  f"    python -m synthesis corpus synthesize --out DIR --seed {meta.get('seed')} "
+                  f"--speakers {len(meta.get('speakers', []))} "
+                  f"--utterances-per-speaker {meta.get('utterances_per_speaker')}"]
+    lines += ["", "Values are first canonical correlations per utterance, from the streams of "
+                  "`synthesis.features.extract_streams` (speech 6-D, head 3-D, eyebrow FAPs 31-36), as mean "
+                  "(std) per speaker averaged over speakers. The IEMOCAP column is the paper's Table I "
+                  "(Mariooryad & Busso 2012): a target quoted from the paper, not computed here.", "",
+              format_table(summary, corpus.label, markdown=True), "",
+              "The shuffled baseline pairs each utterance's stream with the other stream of the same "
+              "speaker's next utterance (cut to the shorter length). Per-utterance CCA between a few slow "
+              "signals is high by chance, so only the excess over this baseline is evidence of coupling; "
+              "IEMOCAP's own chance level is not reported in the paper.", "",
+              "Per speaker, mean (std):", "", per_speaker_table(rows), ""]
     return "\n".join(lines)

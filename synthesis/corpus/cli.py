@@ -12,16 +12,19 @@ def register(subparsers):
     syn.add_argument("--speakers", type=int, default=10, help="even, 2..10 (one female and one male per session)")
     syn.add_argument("--utterances-per-speaker", type=int, default=418)
     syn.add_argument("--sample-rate", type=int, default=16000)
-    syn.add_argument("--jobs", type=int, default=1)
-    syn.add_argument("--dask", help="Dask scheduler address, e.g. tcp://host:8786")
+    _parallel_options(syn)
     syn.set_defaults(func=_synthesize)
 
     cal = sub.add_parser("calibrate", help="print Table I's Original row on a corpus beside IEMOCAP's")
     cal.add_argument("--corpus", required=True, type=Path)
     cal.add_argument("--markdown", type=Path, help="also write the table and its provenance to this file")
-    cal.add_argument("--jobs", type=int, default=1)
-    cal.add_argument("--dask", help="Dask scheduler address")
+    _parallel_options(cal)
     cal.set_defaults(func=_calibrate)
+
+
+def _parallel_options(parser):
+    parser.add_argument("--jobs", type=int, default=1, help="processes on a local pool")
+    parser.add_argument("--dask", help="Dask scheduler address, e.g. tcp://host:8786 (instead of --jobs)")
 
 
 def _synthesize(args):
@@ -39,7 +42,7 @@ def _synthesize(args):
 
 def _calibrate(args):
     from . import open_corpus
-    from .calibration import format_table, original_row, per_speaker_table
+    from .calibration import format_table, markdown_report, original_row
 
     corpus = open_corpus(args.corpus)
     summary, rows = original_row(corpus, jobs=args.jobs, dask=args.dask)
@@ -48,16 +51,5 @@ def _calibrate(args):
           "vs IEMOCAP as reported in the paper")
     print(format_table(summary, corpus.label))
     if args.markdown:
-        meta = corpus.metadata
-        args.markdown.write_text(
-            "# Calibration: Table I, Original row\n\n"
-            f"Computed by `python -m synthesis corpus calibrate --corpus DIR --markdown {args.markdown}` on "
-            f"**{corpus.label}** (synthetic: {meta.get('synthetic')}, seed {meta.get('seed')}, "
-            f"{len(corpus.speakers())} speakers, {n} utterances with motion). The right-hand column is "
-            "IEMOCAP as reported by Mariooryad & Busso (2012), Table I; it is a target, not a number "
-            "computed here.\n\n"
-            "First canonical correlation per utterance (features from `synthesis.features`), mean (std) "
-            "per speaker, averaged over speakers.\n\n"
-            + format_table(summary, corpus.label, markdown=True)
-            + "\n\nPer speaker, mean (std):\n\n" + per_speaker_table(rows) + "\n")
+        args.markdown.write_text(markdown_report(corpus, summary, rows))
         print(f"wrote {args.markdown}")

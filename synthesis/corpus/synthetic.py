@@ -20,7 +20,7 @@ from . import face_geometry, mocap_format, synthetic_motion, synthetic_speech
 from .base import MOCAP_FPS
 
 GENERATOR = "synthesis.corpus.synthetic"
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 METADATA_FILE = "metadata.json"
 
 # Share of each emotion among turns, roughly IEMOCAP's (neutral and frustration most common).
@@ -287,10 +287,15 @@ def synthesize(out_dir, seed, speakers=10, utterances_per_speaker=418, sample_ra
         if existing != wanted:
             raise ValueError(f"{meta_path}: {root} already holds corpus {existing}, not {wanted}; "
                              "choose another --out")
-    elif any(root.glob("Session*")) and not (root / ".synthesizing").exists():
-        raise ValueError(f"{root} already holds Session folders that this generator did not start; "
-                         "choose an empty --out")
-    (root / ".synthesizing").write_text(wanted + "\n")
+    started = root / ".synthesizing"
+    if not meta_path.exists() and any(root.glob("Session*")):
+        begun = started.read_text().strip() if started.exists() else None
+        if begun != wanted:
+            what = f"an unfinished corpus {begun}" if begun else "Session folders this generator did not write"
+            raise ValueError(f"{root} already holds {what}; choose an empty --out")
+    started.write_text(wanted + "\n")
+    for partial in root.rglob("*.part"):        # left by an interrupted run
+        partial.unlink()
     people, dialogs = plan(seed, speakers, utterances_per_speaker)
     turns = [t for ts in dialogs.values() for t in ts]
     lengths = run_tasks(generate_turn, [(root, seed, t, sample_rate) for t in turns], jobs=jobs, dask=dask,
@@ -300,7 +305,7 @@ def synthesize(out_dir, seed, speakers=10, utterances_per_speaker=418, sample_ra
     meta = metadata(seed, speakers, utterances_per_speaker, sample_rate, people, dialogs, durations)
     (root / "README.md").write_text(readme(meta))
     meta_path.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
-    (root / ".synthesizing").unlink()
+    started.unlink()
     return root
 
 
@@ -353,4 +358,17 @@ eyebrows, and private noise. It is not a discrete-state (HMM/DBN) process.
 - `SessionN/dialog/EmoEvaluation/<dialog>.txt`: `[start - end]<TAB>utt<TAB>emo<TAB>[V, A, D]` then
   evaluator lines; `SessionN/dialog/transcriptions/<dialog>.txt`: `utt [start-end]: text`.
 - Coordinates: {meta['coordinates']}.
+
+## Choices where public descriptions of IEMOCAP's files are uncertain
+- Marker and head files: frames are numbered from 1 and times start at 0 at the start of the
+  utterance's wav (not at its start within the dialog); values have 4 decimals; `NaN` would mark a
+  missing marker (this generator never drops one). MOCAP_head has a single header row.
+- MOCAP_hand holds the raw face markers so that head pose can be estimated from markers as the
+  paper does (Section III-A); IEMOCAP's own MOCAP_hand holds hand markers.
+- The MOCAP_* files of partner turns hold the wearer's motion while listening (as IEMOCAP's
+  dialog-long capture would); readers mark those turns `has_motion = false`.
+- EmoEvaluation: a `%` header line, then per turn the bracketed line, three categorical (`C-E1..3`)
+  lines and one dimensional (`A-E1`) line, then a blank line. Transcriptions: one line per turn in
+  dialog order, times zero-padded as `[006.2901-008.2357]`.
+- Turns follow each other with 0.2-2 s gaps; they never overlap.
 """

@@ -96,7 +96,7 @@ def draw_style(rng):
         energy_weight=rng.uniform(0.2, 0.4),
         event_weight=rng.uniform(0.3, 0.6),
         speech=rng.uniform(0.6, 0.8),
-        brow_speech=rng.uniform(0.28, 0.42),
+        brow_speech=rng.uniform(0.25, 0.38),
         gesture=rng.uniform(0.6, 0.8),
         noise=rng.uniform(0.4, 0.5),
         blink_rate=rng.uniform(0.2, 0.45),
@@ -171,7 +171,7 @@ def speaking_motion(rng, style, emotion, f0, rms, posture):
     brow_speech = standardise(smooth(delay(drive, style.brow_lag), style.brow_tau))
     brow_coupling = coupling * rng.lognormal(0.0, 0.45)
     value = (style.brow_speech * brow_coupling * brow_speech + style.gesture * gesture
-             + 0.7 * noise_w * ou(rng, n, 0.35))
+             + 0.65 * noise_w * ou(rng, n, 0.35))
     raise_ = amp * style.brow_gain * value
     shape = np.array(style.brow_shape * 2)
     asym = 1 + 0.05 * ou(rng, n, 1.0, size=(8,))

@@ -56,6 +56,7 @@ def test_resume_rebuilds_missing_files_identically(small_pair):
         (sentences / folder / wav.parent.name / f"{wav.stem}.txt").unlink()
     wav.unlink()
     next(a.rglob("EmoEvaluation/*.txt")).unlink()
+    (wav.parent / "half-written.wav.part").write_bytes(b"RIFF")     # an interrupted write
     synthesize(a, seed=11, **SMALL)
     assert tree_digest(a) == before
 
@@ -63,6 +64,12 @@ def test_resume_rebuilds_missing_files_identically(small_pair):
 def test_refuses_a_folder_holding_another_corpus(small_pair):
     with pytest.raises(ValueError, match="already holds corpus"):
         synthesize(small_pair[0], seed=99, **SMALL)
+
+
+def test_refuses_a_folder_with_sessions_it_did_not_write(tmp_path):
+    (tmp_path / "Session1").mkdir()
+    with pytest.raises(ValueError, match="did not write"):
+        synthesize(tmp_path, seed=1, **SMALL)
 
 
 def test_speaker_count_must_pair_sessions(tmp_path):
