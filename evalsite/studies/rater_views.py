@@ -4,6 +4,7 @@ Rater URLs carry only the rater's opaque token and opaque trial and stimulus ids
 names a condition.
 """
 import json
+import logging
 import re
 from datetime import timedelta
 
@@ -17,9 +18,10 @@ from evalsite.lib import opaque_id
 
 from .answers import AnswerError, submit
 from .assignment import StudyFull, admit, next_trial, progress, study_config
-from .models import BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, RATING, TRIALS, Invite, Rater, Study
+from .models import BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, TRIALS, Invite, Rater, Study
 from .ratelimit import allow_entry
 
+log = logging.getLogger(__name__)
 PLATFORM_ID = re.compile(r"[A-Za-z0-9_.-]{1,128}")
 # Every id this site hands out (opaque_id): anything else is answered 404 before reaching the database.
 OPAQUE_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
@@ -69,6 +71,9 @@ def study_entry(request, code):
         )
     except StudyFull:
         return refuse(request, 403, "This study has all the participants it needs. Thank you for your interest.")
+    except ValueError as error:  # the study's design cannot be built from its stimulus set
+        log.error("study %s cannot admit raters: %s", study.slug, error)
+        return refuse(request, 404, "This study is not open yet.")
     return redirect("rater_home", token=rater.token)
 
 
@@ -109,8 +114,7 @@ def rater_home(request, token):
     if rater.state == CONSENT:
         return render(request, "studies/consent.html", context)
     if rater.state == INSTRUCTIONS:
-        template = "rating" if rater.study.kind == RATING else "preference"
-        return render(request, f"studies/instructions_{template}.html", context)
+        return render(request, "studies/instructions.html", context)
     if rater.state == BREAK:
         return render(request, "studies/break.html", {**context, "wait_minutes": _break_left(rater, config)})
     if rater.state in (DONE, ENDED):

@@ -121,8 +121,10 @@ def _answer(page, effect, bias, rng, conditions, allow_none):
     """The JSON body a rater with this effect model sends for the trial on ``page``."""
     ids = VIDEO_ID.findall(page)
     instruction = unescape(INSTRUCTION.search(page).group(1)) if INSTRUCTION.search(page) else ""
-    body = {"key": str(uuid.uuid4()), "played_to_end": True,
-            "response_time_ms": int(rng.gamma(4, 600)), "log": [{"t": 0, "type": "play"}, {"t": 1000, "type": "ended"}]}
+    response_time = int(rng.gamma(4, 600))
+    body = {"key": str(uuid.uuid4()), "played_to_end": True, "response_time_ms": response_time,
+            "page_time_ms": response_time + 1500 * len(ids),
+            "log": [{"t": 0, "type": "play"}, {"t": 1000, "type": "ended"}]}
     if rng.random() < effect.playback_failure:
         return {**body, "playback_failed": True, "played_to_end": False}
     lapse = rng.random() < effect.lapse

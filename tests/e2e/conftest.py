@@ -44,6 +44,9 @@ def page(browser):
 
 @pytest.fixture(scope="session")
 def e2e_video(tmp_path_factory):
+    """A 1 s test pattern, or VPL_SCREENSHOT_VIDEO (e.g. a rendered avatar) for the docs' screenshots."""
+    if os.environ.get("VPL_SCREENSHOT_VIDEO"):
+        return Path(os.environ["VPL_SCREENSHOT_VIDEO"])
     return make_video(tmp_path_factory.mktemp("e2e-video") / "one.mp4", seconds=1)
 
 

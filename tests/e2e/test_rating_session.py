@@ -27,7 +27,8 @@ def test_rating_session_with_break_and_resume(page, live_server, e2e_set, shoot)
     # Practice: nothing can be answered before the video has played to the end.
     assert page.is_disabled("#submit") and page.is_disabled("#score")
     assert "untouched" in page.get_attribute("#score", "class")
-    page.evaluate("() => { const v = document.querySelector('video'); v.currentTime = 0.8; }")  # seek ahead
+    page.wait_for_function("document.querySelector('video').readyState >= 1")
+    page.evaluate("() => { document.querySelector('video').currentTime = 0.8; }")  # seek ahead
     page.click("#play")
     wait_until_answerable(page, "#score")
     assert page.is_disabled("#submit")  # played, but the slider has not been touched

@@ -1,13 +1,14 @@
 """Nothing a rater can see names a condition: every page, answer reply, script, style and media header."""
 import re
 
+import numpy as np
 from django.contrib.staticfiles import finders
 
 from evalsite.studies.models import Response
 from evalsite.studies.simulate import ClientDriver, EffectModel, run_rater
 from stimuli.models import CONDITIONS
 
-import numpy as np
+from .factories import make_study
 
 # Condition codes and labels, and the stimulus attributes that would give a condition away.
 FORBIDDEN = sorted({code for code, _ in CONDITIONS} | {label for _, label in CONDITIONS}
@@ -53,8 +54,6 @@ def run_study(study, pid):
 
 
 def test_no_condition_name_in_any_rater_visible_response(media_set, client):
-    from .factories import make_study
-
     for kind in ("rating", "preference"):
         options = {"stimuli_per_rater": 6} if kind == "rating" else {"allow_no_preference": True}
         study = make_study(media_set, kind=kind, slug=f"blind-{kind}", **options)

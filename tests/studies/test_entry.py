@@ -92,3 +92,13 @@ def test_quota_subset_assignment_fills_stimuli_evenly(client, small_set):
         enter(client, study, pid)
     shown = Trial.objects.filter(rater__study=study).values_list("stimulus_id", flat=True)
     assert len(shown) == 34 and len(set(shown)) == 34  # two raters cover the 34 stimuli once each
+
+
+def test_a_study_whose_design_cannot_be_built_is_not_open(client, small_set):
+    from stimuli.models import Stimulus
+
+    study = make_study(small_set, kind="preference")
+    Stimulus.objects.filter(stimulus_set=small_set, condition="separate").update(condition="no_head")
+    Stimulus.objects.filter(stimulus_set=small_set, condition="jdbn3").update(condition="jdbn2")
+    response, rater = enter(client, study)
+    assert response.status_code == 404 and rater is None and b"not open yet" in response.content

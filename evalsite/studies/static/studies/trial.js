@@ -46,13 +46,16 @@
     video.addEventListener("timeupdate", function () {
       if (!video.seeking && video.currentTime > furthest[i]) furthest[i] = video.currentTime;
     });
-    video.addEventListener("seeking", function () {
-      // Seeking back is a replay; seeking past what has been watched is not allowed.
+    // Seeking back is a replay; starting or seeking past what has been watched is not allowed.
+    function holdBack() {
       if (!ended[i] && video.currentTime > furthest[i] + 0.3) {
         note("seek_blocked", label);
         video.currentTime = furthest[i];
       }
-    });
+    }
+    video.addEventListener("seeking", holdBack);
+    video.addEventListener("loadedmetadata", holdBack);
+    video.addEventListener("play", holdBack);
     video.addEventListener("ended", function () {
       note("ended", label);
       furthest[i] = video.duration;
