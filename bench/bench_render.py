@@ -12,11 +12,13 @@ Baselines measured in the same run: pyrender's own lit (physically based) shader
 (the issue's reference figure was about 20 fps at 640x480 on one core with 4x MSAA), and ffmpeg
 encoding the same number of frames of its own test pattern (lavfi testsrc), i.e. the encoder alone.
 The animation is a synthetic FAP track (jaw, lips, brows, blinks, head motion), not IEMOCAP data.
-The CPU is shared with other work, so figures are noisy; each is the best of --repeats runs.
+The CPU is shared with other work, so wall-clock figures are noisy (each is the best of --repeats runs);
+CPU time per frame is also reported, with the frame rate two idle cores could reach at that cost.
 Usage: python bench/bench_render.py [--quick]
 """
 import argparse
 import multiprocessing
+import resource
 import subprocess
 import tempfile
 import time
@@ -61,6 +63,16 @@ def best(fn, repeats):
     return min(times)
 
 
+def cpu_ms(fn, n):
+    """CPU milliseconds per frame of this process (all its threads: llvmpipe's too) and its children."""
+    def total():
+        me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+    t0 = total()
+    fn()
+    return (total() - t0) / n * 1000
+
+
 def stage_figures(n, repeats):
     from synthesis.render.render import _pipeline
     from synthesis.render.scene import frame_renderer
@@ -72,6 +84,8 @@ def stage_figures(n, repeats):
     cols = [shader.colours(v) for v in verts]
     out = {"deform": n / best(lambda: [deformer.vertices(row) for row in faps], repeats),
            "shade": n / best(lambda: [shader.colours(v) for v in verts], repeats)}
+    cpu = {"deform": cpu_ms(lambda: [deformer.vertices(row) for row in faps], n),
+           "shade": cpu_ms(lambda: [shader.colours(v) for v in verts], n)}
     with tempfile.TemporaryDirectory() as tmp:
         wav = Path(tmp) / "a.wav"
         write_wav(wav, n / 30)
@@ -80,19 +94,21 @@ def stage_figures(n, repeats):
             frames = [r.render(v, c) for v, c in zip(verts, cols)]
             out[f"render {size[0]}x{size[1]}"] = n / best(
                 lambda: [r.render(v, c) for v, c in zip(verts, cols)], repeats)
+            cpu[f"render {size[0]}x{size[1]}"] = cpu_ms(lambda: [r.render(v, c) for v, c in zip(verts, cols)], n)
 
             def encode():
                 with VideoWriter(Path(tmp) / "e.mp4", size, 30, wav) as w:
                     for fr in frames:
                         w.write(fr)
             out[f"encode {size[0]}x{size[1]}"] = n / best(encode, repeats)
+            cpu[f"encode {size[0]}x{size[1]}"] = cpu_ms(encode, n)
             out[f"baseline ffmpeg testsrc {size[0]}x{size[1]}"] = n / best(
                 lambda: _ffmpeg_testsrc(size, n, wav, Path(tmp) / "b.mp4"), repeats)
     # the baseline needs its own process: pyrender's EGL teardown ends every context of the process
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
         for size in SIZES:
             out[f"baseline pyrender lit shader {size[0]}x{size[1]}"] = pool.submit(_lit_baseline, min(n, 20), size).result()
-    return out
+    return out, cpu
 
 
 def _lit_baseline(n, size):
@@ -158,7 +174,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="fewer frames and repeats")
     args = parser.parse_args(argv)
     n, repeats = (30, 1) if args.quick else (90, 2)
-    figures = stage_figures(n, repeats)
+    figures, cpu = stage_figures(n, repeats)
     figures.update(end_to_end(n, repeats))
     print(f"talking-head renderer, {n} frames of synthetic FAPs, frames per second (best of {repeats}; shared CPU)")
     for name, fps in figures.items():
@@ -168,6 +184,12 @@ def main(argv=None):
               f"{figures[f'render {w}x{h}'] / figures[f'baseline pyrender lit shader {w}x{h}']:.2f}")
         print(f"  ratio encode / ffmpeg testsrc baseline {w}x{h}: "
               f"{figures[f'encode {w}x{h}'] / figures[f'baseline ffmpeg testsrc {w}x{h}']:.2f}")
+    print("CPU milliseconds per frame (all threads and ffmpeg; less sensitive to other load than wall time)")
+    for name, ms in cpu.items():
+        print(f"  {name:48s} {ms:8.1f}")
+    for w, h in SIZES:
+        per_frame = cpu["deform"] + cpu["shade"] + cpu[f"render {w}x{h}"] + cpu[f"encode {w}x{h}"]
+        print(f"  all stages {w}x{h}: {per_frame:.1f} ms, so at most {2000 / per_frame:.0f} fps on 2 idle cores")
     print("  target: end to end >= 30 fps at 640x480 using both cores")
 
 

@@ -37,9 +37,9 @@ _LIP_COLUMNS = {
     "2.5": ("2.5", "both", "single"), "8.4": ("8.4", "both", "single"),
 }
 _LIP_OUTER = {(col, side): name for name, (col, side, role) in _LIP_COLUMNS.items() if role == "outer"}
-_RADIUS = {"4.1": 0.028, "4.2": 0.028, "2.10": 0.009,
-           "9.1": 0.010, "9.2": 0.010, "9.3": 0.014}
-_RADIUS_BY_GROUP = {"2": 0.012, "8": 0.012, "4": 0.034, "5": 0.025, "9": 0.012, "10": 0.020}
+# support radii (metres) of the other points' fields; the inner brows' stop short of the other brow
+_RADIUS = {"4.1": 0.028, "4.2": 0.028, "2.10": 0.009, "9.1": 0.010, "9.2": 0.010, "9.3": 0.014}
+_RADIUS_BY_GROUP = {"4": 0.034, "5": 0.025, "10": 0.020}
 
 
 def wendland(r):
@@ -103,9 +103,9 @@ class Deformer:
         """(N, K) interpolating Wendland fields: 1 at their own point, 0 at the other points."""
         h = self.head
         skin = (h.part == SKIN).astype(float)
-        A = np.stack([wendland(np.linalg.norm(self.neutral - self.fp0[name], axis=1)
-                               / _RADIUS.get(name, _RADIUS_BY_GROUP[name.split(".")[0]])) * skin
-                      for name in names], axis=1)
+        radius = [_RADIUS[name] if name in _RADIUS else _RADIUS_BY_GROUP[name.split(".")[0]] for name in names]
+        A = np.stack([wendland(np.linalg.norm(self.neutral - self.fp0[name], axis=1) / r) * skin
+                      for name, r in zip(names, radius)], axis=1)
         return A @ np.linalg.inv(A[[h.fp[name] for name in names]])
 
     def _lip_fields(self, names):
