@@ -92,13 +92,16 @@ def _trial_context(rater, trial, config):
             {"label": "A", "url": reverse("stimulus_media", args=[trial.left_id])},
             {"label": "B", "url": reverse("stimulus_media", args=[trial.right_id])},
         ]
+    upcoming = rater.trials.filter(session=trial.session, index__gt=trial.index).order_by("index").first()
+    prefetch = [reverse("stimulus_media", args=[sid]) for sid in
+                ((upcoming.stimulus_id, upcoming.left_id, upcoming.right_id) if upcoming else ()) if sid]
     client = {
         "trial": trial.pk,
         "answer_url": reverse("rater_answer", args=[rater.token, trial.pk]),
         "home_url": reverse("rater_home", args=[rater.token]),
     }
     return {
-        "rater": rater, "trial": trial, "videos": videos, "client": json.dumps(client),
+        "rater": rater, "trial": trial, "videos": videos, "client": json.dumps(client), "prefetch": prefetch,
         "answered": answered, "total": total, "percent": round(100 * answered / total) if total else 0,
         "allow_none": bool(config.get("allow_no_preference")),
         "instructed_target": {0.0: "less natural", 5.0: "more natural"}.get(trial.instructed_score),

@@ -114,3 +114,30 @@ def test_video_that_does_not_play_is_recorded_and_skipped(page, live_server, e2e
     summary = study_summary(study)
     assert [a["stimulus"] for a in summary["stimulus_alerts"]] == [first.stimulus_id]
     assert summary["playback_failures"]["per_stimulus"] == {first.stimulus_id: 1}
+
+
+def test_lost_reply_is_retried_with_the_same_key_and_stored_once(page, live_server, e2e_set):
+    study = make_study(e2e_set, slug="e2e-retry", stimuli_per_rater=2, practice=0, instructed_per_session=0,
+                       repeats=0, sessions=1)
+    enter_study(page, live_server, study, "E2E3")
+    consent_and_start(page)
+    sent = []
+
+    def drop_first_reply(route):
+        sent.append(route.request.post_data_json["key"])
+        if len(sent) == 1:
+            route.fetch()  # the server stores the answer...
+            route.abort("connectionreset")  # ...and the reply is lost on the way back
+        else:
+            route.continue_()
+
+    page.route("**/answer", drop_first_reply)
+    tid = trial_id(page)
+    page.click("#play")
+    wait_until_answerable(page, "#score")
+    value = rate_by_click(page, 0.9)
+    submit(page)
+    assert len(sent) == 2 and sent[0] == sent[1]  # retried, with the same idempotency key
+    assert trial_id(page) != tid
+    (stored,) = Response.objects.filter(trial_id=tid)
+    assert str(stored.key) == sent[0] and abs(stored.score - value) < 1e-9

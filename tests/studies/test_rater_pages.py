@@ -81,3 +81,12 @@ def test_too_many_failed_checks_end_the_study(client, small_set):
 def test_unknown_rater_token_is_404(client, db):
     assert client.get(reverse("rater_home", args=["nope"])).status_code == 404
     assert client.post(reverse("rater_start", args=["nope"])).status_code == 404
+
+
+def test_trial_page_prefetches_the_next_trials_video(client, small_set):
+    study = make_study(small_set, practice=0)
+    _, rater = enter(client, study)
+    rater = to_trials(client, rater)
+    first, second = rater.trials.order_by("index")[:2]
+    page = home(client, rater)
+    assert f'<link rel="prefetch" href="{reverse("stimulus_media", args=[second.stimulus_id])}"' in page
