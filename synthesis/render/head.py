@@ -75,10 +75,10 @@ _PROFILE = np.array([
     [-0.116, 0.048, 0.080, 0.058, 0.42],
     [-0.124, 0.049, 0.062, 0.058, 0.32],
     [-0.132, 0.054, 0.045, 0.058, 0.15],
-    [-0.150, 0.058, 0.042, 0.058, 0.03],
-    [-0.175, 0.062, 0.045, 0.062, 0.0],
-    [-0.195, 0.090, 0.055, 0.070, 0.0],
-    [-0.215, 0.145, 0.070, 0.080, 0.0],
+    [-0.150, 0.060, 0.043, 0.059, 0.03],
+    [-0.172, 0.064, 0.046, 0.063, 0.0],
+    [-0.190, 0.092, 0.056, 0.070, 0.0],
+    [-0.210, 0.145, 0.070, 0.080, 0.0],
     [-0.240, 0.185, 0.085, 0.090, 0.0],
     [-0.300, 0.205, 0.095, 0.095, 0.0],
 ])
@@ -192,7 +192,7 @@ def _skin(rows=100, cols=88):
     Z = Z + front * _front_relief(X, Y)
     # a softer edge on the sides, where the columns are sparse
     hair = smoothstep((Y - _hairline(A)) / (0.008 + 0.014 * np.abs(np.sin(A))))
-    hair_volume = 0.006 * hair * smoothstep((Y - _hairline(A)) / 0.02)
+    hair_volume = (0.007 + 0.006 * smoothstep((Y - 0.06) / 0.05)) * hair * smoothstep((Y - _hairline(A)) / 0.02)
     normal = np.stack([np.sin(A), np.zeros_like(A), np.cos(A)], -1)
     V = np.stack([X, Y, Z], -1) + hair_volume[..., None] * normal
     cols = len(alphas)
@@ -210,7 +210,7 @@ def _skin(rows=100, cols=88):
     front_v = np.append(front.ravel(), 0.0)
     lip = _lip_colour_mask(Xv, Y) * front_v
     brow = _brow_mask(Xv, Y) * front_v * (1 - hair_v)
-    cloth = smoothstep((-0.185 - Y) / 0.01)
+    cloth = smoothstep((-0.180 - Y) / 0.01)
     colour = np.tile(SKIN_RGB, (len(V), 1))
     # a little warmth on cheeks and nose tip, darker under the jaw
     blush = 0.05 * _gauss((np.abs(Xv) - 0.045) / 0.015) * _gauss((Y + 0.03) / 0.015) * front_v
@@ -266,10 +266,10 @@ def _uv_sphere(rows, cols):
 def _eyeball(centre):
     V, F, polar = _uv_sphere(26, 40)
     colour = np.tile((0.93, 0.91, 0.88), (len(V), 1))
-    iris = smoothstep((0.52 - polar) / 0.03)
-    pupil = smoothstep((0.20 - polar) / 0.02)
-    ring = smoothstep((polar - 0.40) / 0.1) * iris
-    iris_rgb = np.array([0.33, 0.24, 0.16]) * (1 - 0.4 * ring[:, None])
+    iris = smoothstep((0.58 - polar) / 0.03)
+    pupil = smoothstep((0.22 - polar) / 0.02)
+    ring = smoothstep((polar - 0.46) / 0.1) * iris
+    iris_rgb = np.array([0.30, 0.19, 0.11]) * (1 - 0.5 * ring[:, None])
     colour = colour * (1 - iris[:, None]) + iris[:, None] * iris_rgb
     colour = colour * (1 - pupil[:, None]) + pupil[:, None] * np.array([0.03, 0.03, 0.03])
     return centre + EYE_RADIUS * V, F, colour
