@@ -9,6 +9,7 @@ log-likelihoods are reported for the original units (the Jacobian of the standar
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from synthesis.streams import Streams
 
@@ -220,6 +221,12 @@ class DBN(Stored):
 
         ``metadata`` (corpus id, speaker, split, ...) is kept and saved with the model.
         """
+        # EM's products are tall and thin: a second BLAS thread gains little and, on a shared or busy
+        # machine, stalls them (several times slower), while parallel work runs one process per model.
+        with threadpool_limits(1, user_api="blas"):
+            return self._fit(data, metadata)
+
+    def _fit(self, data, metadata):
         started = time.perf_counter()
         X, starts = stack_sequences(data)
         self.center_ = X.mean(axis=0)
