@@ -4,15 +4,15 @@ import json
 import numpy as np
 import pytest
 
-from synthesis.models import MODELS, load_model, make_model, read_header
+from synthesis.models import load_model, make_model, read_header
 
 from .conftest import random_sequences
 
-SMALL = {"separate": {"n_head": 2, "n_eyebrow": 3}, "jdbn1": {"n_head": 2, "n_eyebrow": 3},
-         "jdbn2": {"n_states": 3}, "jdbn3": {"n_states": 3}}
+SMALL = {"separate": {"n_head": 2, "n_eyebrow": 3}, "separate_head": {"n_head": 2},
+         "jdbn1": {"n_head": 2, "n_eyebrow": 3}, "jdbn2": {"n_states": 3}, "jdbn3": {"n_states": 3}}
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", sorted(SMALL))
 def test_saved_model_gives_identical_predictions(name, tmp_path):
     rng = np.random.default_rng(5)
     data = random_sequences(rng, [150, 200])
