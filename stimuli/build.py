@@ -147,10 +147,10 @@ def model_is_usable(path):
         return False
 
 
-def ensure_models(corpus_root, specs, seed, options, jobs, dask):
-    """Train the models whose files are missing or unreadable; return {spec: sha256}."""
+def ensure_models(corpus_root, cache_dir, specs, seed, options, jobs, dask):
+    """Train the models whose files are missing or unreadable; return ({spec: sha256}, number trained)."""
     todo = [spec for spec, path in specs.items() if not model_is_usable(path)]
-    run_tasks(train_model, [(str(corpus_root), *spec, seed, options, str(specs[spec])) for spec in todo],
+    run_tasks(train_model, [(str(corpus_root), cache_dir, *spec, seed, options, str(specs[spec])) for spec in todo],
               jobs=jobs, dask=dask, desc="training models" if todo else None)
     return {spec: sha256_file(path) for spec, path in specs.items()}, len(todo)
 
@@ -184,7 +184,7 @@ def start_regeneration(stim_set, only_missing):
     return parse_datetime(started)
 
 
-def build_stimulus_set(design="demo", *, corpus_root=None, set_name=None, seed=2012, fps=30, size=(640, 480),
+def build_stimulus_set(design="paper", *, corpus_root=None, set_name=None, seed=2012, fps=30, size=(640, 480),
                        jobs=1, dask=None, only_missing=False, em_iterations=None, progress=True):
     """Build (or finish, or regenerate) a stimulus set and return a BuildResult.
 
@@ -213,27 +213,19 @@ def build_stimulus_set(design="demo", *, corpus_root=None, set_name=None, seed=2
         remove_partials(where["videos"], ids.values())
         remove_partials(where["faps"], ids.values())
         specs = model_specs(items, corpus, seed, options, Path(settings.VAR_DIR) / "models" / str(identity["corpus_id"]))
-        model_checksums, trained = ensure_models(corpus_root, specs, seed, options, jobs, dask)
+        cache_dir = str(Path(settings.VAR_DIR) / "cache")
+        model_checksums, trained = ensure_models(corpus_root, cache_dir, specs, seed, options, jobs, dask)
         since = start_regeneration(stim_set, only_missing)
         rows = {r.key: r for r in Stimulus.objects.filter(stimulus_set=stim_set)}
         todo = [item for item in items
                 if not is_finished(rows.get(item.key), model_checksums.get(item.model, ""), where["videos"], since)]
-        jobs_args = [(render_job(item, ids[item.key], corpus_root, specs, seed, render, where),) for item in todo]
+        jobs_args = [(render_job(item, ids[item.key], corpus_root, cache_dir, specs, seed, render, where),)
+                     for item in todo]
 
-        def register(i, result):
-            item = todo[i]
-            fields = {
-                "condition": item.condition, "speaker": item.speaker, "sentence": item.utterance,
-                "emotion": item.emotion, "mismatched": item.mismatched, "training_speaker": item.training_speaker,
-                "model_checksum": model_checksums.get(item.model, ""), "seed": int(seed),
-                "duration": result["duration"], "checksum": result["checksum"], "file_name": f"{result['id']}.mp4",
-                "rendered": timezone.now(),
-            }
-            with transaction.atomic():
-                Stimulus.objects.update_or_create(stimulus_set=stim_set, key=item.key, defaults=fields,
-                                                  create_defaults={**fields, "id": result["id"]})
+        def on_result(i, result):
+            register(stim_set, todo[i], result, model_checksums.get(todo[i].model, ""), seed)
 
-        run_tasks(render_stimulus, jobs_args, jobs=jobs, dask=dask, on_result=register,
+        run_tasks(render_stimulus, jobs_args, jobs=jobs, dask=dask, on_result=on_result,
                   desc=f"rendering {set_name}" if progress and todo else None)
         if since is not None:
             stim_set.config.pop(REGENERATION, None)
@@ -243,10 +235,23 @@ def build_stimulus_set(design="demo", *, corpus_root=None, set_name=None, seed=2
                        time.monotonic() - start, manifest)
 
 
-def render_job(item, stimulus_id, corpus_root, specs, seed, render, where):
+def register(stim_set, item, result, model_checksum, seed):
+    """Record one finished video (its file is already in place), creating or updating its row."""
+    fields = {
+        "condition": item.condition, "speaker": item.speaker, "sentence": item.utterance, "emotion": item.emotion,
+        "mismatched": item.mismatched, "training_speaker": item.training_speaker, "model_checksum": model_checksum,
+        "seed": int(seed), "duration": result["duration"], "checksum": result["checksum"],
+        "file_name": f"{result['id']}.mp4", "rendered": timezone.now(),
+    }
+    with transaction.atomic():
+        Stimulus.objects.update_or_create(stimulus_set=stim_set, key=item.key, defaults=fields,
+                                          create_defaults={**fields, "id": result["id"]})
+
+
+def render_job(item, stimulus_id, corpus_root, cache_dir, specs, seed, render, where):
     model_path = specs.get(item.model)
     return {
-        "corpus_root": str(corpus_root), "speaker": item.speaker, "utterance": item.utterance,
+        "corpus_root": str(corpus_root), "cache_dir": cache_dir, "speaker": item.speaker, "utterance": item.utterance,
         "condition": item.condition, "model": item.model[0] if item.model else None,
         "model_path": str(model_path) if model_path else None, "normalized": item.mismatched,
         "training_speaker": item.training_speaker, "seed": int(seed), "fps": render["fps"], "size": render["size"],

@@ -45,49 +45,56 @@ def publish(partial, final):
     os.replace(partial, final)
 
 
-def split_streams(corpus, speaker, seed, part):
-    """Streams of one side ("train" or "test") of the speaker's seeded split, with the utterances."""
-    from synthesis.features import load_streams
+class Source:
+    """The corpus and its feature cache, opened from paths as a worker receives them."""
 
-    train, test = train_test_split(corpus.utterances(speaker=speaker, with_motion=True), seed, speaker)
-    utts = train if part == "train" else test
-    return utts, [load_streams(corpus, u) for u in utts]
+    def __init__(self, corpus_root, cache_dir):
+        from synthesis.corpus import open_corpus
+
+        self.corpus = open_corpus(corpus_root)
+        self.cache_dir = cache_dir
+
+    def streams(self, utts):
+        from synthesis.features import load_streams
+
+        return [load_streams(self.corpus, u, cache_dir=self.cache_dir) for u in utts]
+
+    def split(self, speaker, seed):
+        """(train, test) utterances of the speaker's seeded split."""
+        return train_test_split(self.corpus.utterances(speaker=speaker, with_motion=True), seed, speaker)
+
+    def normalizer(self, speaker, seed):
+        """Fitted on the neutral utterances of the speaker's training split (no test data is used)."""
+        from synthesis.features.normalize import fit_normalizer
+
+        neutral = [u for u in self.split(speaker, seed)[0] if u.emotion == NEUTRAL]
+        if not neutral:
+            raise ValueError(f"{self.corpus.root}: speaker {speaker} has no neutral ('{NEUTRAL}') utterance in "
+                             "its training split, which speaker normalisation needs")
+        return fit_normalizer(self.streams(neutral))
 
 
-def speaker_normalizer(corpus, speaker, seed):
-    """Fitted on the neutral utterances of the speaker's training split (no test data is used)."""
-    from synthesis.features import load_streams
-    from synthesis.features.normalize import fit_normalizer
-
-    train, _ = train_test_split(corpus.utterances(speaker=speaker, with_motion=True), seed, speaker)
-    neutral = [u for u in train if u.emotion == NEUTRAL]
-    if not neutral:
-        raise ValueError(f"{corpus.root}: speaker {speaker} has no neutral ('{NEUTRAL}') utterance in its "
-                         "training split, which speaker normalisation needs")
-    return fit_normalizer([load_streams(corpus, u) for u in neutral])
-
-
-def train_model(corpus_root, name, speaker, normalized, seed, options, path):
+def train_model(corpus_root, cache_dir, name, speaker, normalized, seed, options, path):
     """Fit ``name`` on the speaker's training split (normalised when asked) and save it to ``path``."""
-    from synthesis.corpus import open_corpus
     from synthesis.models import make_model
 
-    corpus = open_corpus(corpus_root)
+    source = Source(corpus_root, cache_dir)
     with threadpool_limits(1):
-        utts, streams = split_streams(corpus, speaker, seed, "train")
+        utts = source.split(speaker, seed)[0]
+        streams = source.streams(utts)
         if normalized:
-            normalizer = speaker_normalizer(corpus, speaker, seed)
+            normalizer = source.normalizer(speaker, seed)
             streams = [normalizer.apply(s) for s in streams]
         model = make_model(name, seed=seed, **options)
         model.fit(streams)
     model.save(path, metadata={
-        "corpus_id": corpus.metadata.get("corpus_id"), "speaker": speaker, "normalized": bool(normalized),
+        "corpus_id": source.corpus.metadata.get("corpus_id"), "speaker": speaker, "normalized": bool(normalized),
         "split_seed": int(seed), "train_utterances": [u.id for u in utts],
     })
     return {"path": str(path), "checksum": sha256_file(path)}
 
 
-def synthesized_motion(corpus, streams, job):
+def synthesized_motion(source, streams, job):
     """{model name: (head (T, 3), eyebrow (T, 6))}, smoothed through 10 fps keyframes (Section V)."""
     from synthesis.features.normalize import invert
     from synthesis.models import load_model
@@ -98,7 +105,7 @@ def synthesized_motion(corpus, streams, job):
     model = load_model(job["model_path"])
     if job["normalized"]:
         # Speech goes into the shared normalised space, the motion comes back into this speaker's.
-        normalizer = speaker_normalizer(corpus, job["speaker"], job["seed"])
+        normalizer = source.normalizer(job["speaker"], job["seed"])
         head, eyebrow = model.synthesize(normalizer.apply(streams).speech)
         head, eyebrow = invert(normalizer, "head", head), invert(normalizer, "eyebrow", eyebrow)
     else:
@@ -126,21 +133,19 @@ def probe(path):
 def render_stimulus(job):
     """Compose the condition's FAPs, render the video and write the .fap file, both atomically.
 
-    ``job`` keys: corpus_root, speaker, utterance, condition, model, model_path, normalized, seed,
+    ``job`` keys: corpus_root, cache_dir, speaker, utterance, condition, model, model_path, normalized, seed,
     fps, size, stimulus_id, video_path, fap_path. Returns id, checksum (sha256) and duration.
     The renderer's own temporary files go to a per-stimulus folder, so a killed build's leftovers
     are found and removed by the next one.
     """
     from synthesis.conditions import EYEBROW_COLUMNS, HEAD_COLUMNS, compose
-    from synthesis.corpus import open_corpus
-    from synthesis.features import load_streams
     from synthesis.render import render_video, resample_faps, write_fap_file
 
-    corpus = open_corpus(job["corpus_root"])
-    utt = corpus.utterance(job["utterance"])
+    source = Source(job["corpus_root"], job["cache_dir"])
+    utt = source.corpus.utterance(job["utterance"])
     with threadpool_limits(1):
-        streams = load_streams(corpus, utt)
-        faps = compose(job["condition"], streams.faps, synthesized_motion(corpus, streams, job))
+        [streams] = source.streams([utt])
+        faps = compose(job["condition"], streams.faps, synthesized_motion(source, streams, job))
     mask = streams.mask.copy()
     mask[:, np.r_[HEAD_COLUMNS, EYEBROW_COLUMNS]] = True  # composed even where "still" (zero)
     fap_path, video_path = Path(job["fap_path"]), Path(job["video_path"])

@@ -2,12 +2,17 @@
 
 The objective experiments and the stimulus set share this function, so a stimulus is always
 drawn from the very test split its models never saw.
+
+The partition is random within each emotion (stratified): every emotion a speaker has at least
+twice appears on both sides. Section VI-C1 draws one test sentence per emotion for every speaker,
+which an unstratified 25% split of a small corpus often cannot offer.
 """
 import zlib
 
 import numpy as np
 
 TEST_FRACTION = 0.25
+SCHEME = "stratified-by-emotion-1"  # part of what a cached result or a saved model records about its split
 
 
 def speaker_rng(seed, speaker, stream=0):
@@ -18,19 +23,23 @@ def speaker_rng(seed, speaker, stream=0):
     return np.random.default_rng([int(seed), zlib.crc32(speaker.encode()), int(stream)])
 
 
-def train_test_split(utterances, seed, speaker, test_fraction=TEST_FRACTION):
-    """Split ``utterances`` (objects with an ``id``) into (train, test) lists, each sorted by id.
+def held_out(n, test_fraction):
+    """Test utterances of an emotion with ``n``: round half up, but at least 1 and at most n - 1 when n >= 2."""
+    k = int(np.floor(n * test_fraction + 0.5))
+    return min(max(k, 1), n - 1) if n >= 2 else 0
 
-    The permutation is drawn over the ids sorted, so the split depends only on the set of ids,
-    ``seed`` and ``speaker``. At least one utterance goes to each side when there are two or more.
+
+def train_test_split(utterances, seed, speaker, test_fraction=TEST_FRACTION):
+    """Split ``utterances`` (objects with ``id`` and ``emotion``) into (train, test) lists, each sorted by id.
+
+    Within each emotion (in sorted order) a seeded permutation of the ids, sorted, picks the test
+    side, so the split depends only on the set of utterances, ``seed`` and ``speaker``.
     """
     ordered = sorted(utterances, key=lambda u: u.id)
-    n = len(ordered)
-    n_test = int(round(n * test_fraction))
-    if n >= 2:
-        n_test = min(max(n_test, 1), n - 1)
-    order = speaker_rng(seed, speaker).permutation(n)
-    test_idx = set(order[:n_test].tolist())
-    train = [u for i, u in enumerate(ordered) if i not in test_idx]
-    test = [u for i, u in enumerate(ordered) if i in test_idx]
-    return train, test
+    rng = speaker_rng(seed, speaker)
+    test_ids = set()
+    for emotion in sorted({u.emotion for u in ordered}):
+        group = [u for u in ordered if u.emotion == emotion]
+        order = rng.permutation(len(group))[: held_out(len(group), test_fraction)]
+        test_ids.update(group[i].id for i in order)
+    return [u for u in ordered if u.id not in test_ids], [u for u in ordered if u.id in test_ids]

@@ -28,15 +28,23 @@ class MetadataCorpus:
         return [u for u in self.utts if speaker in (None, u.speaker)]
 
 
-def test_split_is_a_seeded_75_25_partition():
+def test_split_is_a_seeded_75_25_partition_within_each_emotion():
     utts = MetadataCorpus().utterances("Ses01F")
     train, test = train_test_split(utts, seed=3, speaker="Ses01F")
     assert len(test) == 30 and len(train) == 90
+    assert Counter(u.emotion for u in test) == {e: 5 for e in EMOTIONS}
     assert {u.id for u in train} | {u.id for u in test} == {u.id for u in utts}
     assert not {u.id for u in train} & {u.id for u in test}
     again = train_test_split(list(reversed(utts)), seed=3, speaker="Ses01F")
     assert [u.id for u in again[1]] == [u.id for u in test]
     assert [u.id for u in train_test_split(utts, seed=4, speaker="Ses01F")[1]] != [u.id for u in test]
+
+
+def test_split_keeps_every_emotion_seen_twice_on_both_sides():
+    utts = MetadataCorpus(per_speaker=8).utterances("Ses01F")[:7]  # neu hap ang sad fru exc neu
+    train, test = train_test_split(utts, seed=0, speaker="Ses01F")
+    assert [u.emotion for u in test] == ["neu"]
+    assert sorted(u.emotion for u in train) == sorted(["neu", "hap", "ang", "sad", "fru", "exc"])
 
 
 def test_paper_design_has_200_matched_and_20_mismatched_videos():

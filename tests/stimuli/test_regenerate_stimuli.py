@@ -15,14 +15,15 @@ from stimuli.design import CONDITIONS
 from stimuli.models import Stimulus, StimulusSet
 from stimuli.tasks import sha256_file
 
-pytestmark = pytest.mark.slow
+# The mark makes pytest-django create the test database; the build itself commits from a subprocess.
+pytestmark = [pytest.mark.slow, pytest.mark.django_db]
 ROOT = Path(__file__).resolve().parents[2]
 SET = "tiny"
-# 2 speakers (the tiny corpus has one female, one male) x 1 sentence x 3 conditions, + 2 mismatched.
+# 2 speakers (the tiny corpus has one female, one male) x 1 sentence x 2 conditions, + 2 mismatched.
 TINY = ["--design", "demo", "--set", SET, "--speakers", "2", "--any-gender", "--emotions", "any",
-        "--per-emotion", "1", "--conditions", "original,no_head,jdbn3", "--size", "160x120", "--fps", "10",
+        "--per-emotion", "1", "--conditions", "original,jdbn3", "--size", "160x120", "--fps", "10",
         "--em-iterations", "3", "--seed", "5"]
-TOTAL = 8
+TOTAL = 6
 
 
 def database_url(db):
@@ -46,11 +47,11 @@ class Build:
         return subprocess.Popen([*self.cmd, *extra], cwd=ROOT, env=self.env, start_new_session=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
-    def run(self, *extra):
+    def run(self, *extra, ok=True):
         done = subprocess.run([*self.cmd, *extra], cwd=ROOT, env=self.env, capture_output=True, text=True,
                               timeout=300)
-        assert done.returncode == 0, done.stdout + done.stderr
-        return done.stdout
+        assert (done.returncode == 0) == ok, done.stdout + done.stderr
+        return done.stdout + done.stderr
 
     def rows(self):
         return {s.key: s for s in Stimulus.objects.filter(stimulus_set__name=SET)}
@@ -71,7 +72,10 @@ def kill_after_first_video(build):
 
 @pytest.fixture(scope="module")
 def story(tiny_corpus, tmp_path_factory, django_db_setup, django_db_blocker):
-    """Kill, resume, rerun with --only-missing, damage two files and repair them; record what was seen."""
+    """Kill, resume, rerun with --only-missing, damage two files and repair them on a two-worker Dask
+    cluster, try another seed under the same set name; record what was seen."""
+    from distributed import LocalCluster
+
     seen = {}
     with django_db_blocker.unblock():
         build = Build(tiny_corpus, tmp_path_factory.mktemp("var"))
@@ -86,8 +90,10 @@ def story(tiny_corpus, tmp_path_factory, django_db_setup, django_db_blocker):
             f.write(b"\0")
         (build.videos / deleted.file_name).unlink()
         seen["damaged"] = {damaged.key, deleted.key}
-        seen["repair_out"] = build.run("--only-missing")
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+            seen["repair_out"] = build.run("--only-missing", "--dask", cluster.scheduler_address)
         seen["repaired"] = build.rows()
+        seen["conflict_out"] = build.run("--only-missing", "--seed", "6", ok=False)
         yield seen
         Stimulus.objects.filter(stimulus_set__name=SET).delete()
         StimulusSet.objects.filter(name=SET).delete()
@@ -110,7 +116,7 @@ def test_killed_build_resumes_without_redoing_finished_videos(story):
     assert f"{TOTAL - len(at_kill)} rendered, {len(at_kill)} kept" in story["resume_out"]
 
 
-def test_only_missing_keeps_verified_videos_and_rerenders_damaged_ones(story):
+def test_only_missing_keeps_verified_videos_and_rerenders_damaged_ones_identically_on_dask(story):
     resumed, after_noop, repaired = story["resumed"], story["after_noop"], story["repaired"]
     assert "0 rendered" in story["noop_out"]
     assert {k: (r.id, r.rendered) for k, r in after_noop.items()} == {k: (r.id, r.rendered) for k, r in resumed.items()}
@@ -119,6 +125,13 @@ def test_only_missing_keeps_verified_videos_and_rerenders_damaged_ones(story):
     assert {k: r.id for k, r in repaired.items()} == {k: r.id for k, r in resumed.items()}
     redone = {k for k in repaired if repaired[k].rendered != resumed[k].rendered}
     assert redone == story["damaged"]
+    # Rendering is deterministic: the Dask workers remake the very bytes the local pool made.
+    assert {k: r.checksum for k, r in repaired.items()} == {k: r.checksum for k, r in resumed.items()}
+
+
+def test_another_seed_under_the_same_set_name_is_refused(story):
+    assert "choose another --set name" in story["conflict_out"]
+    assert len(story["repaired"]) == TOTAL
 
 
 def test_design_is_complete_and_mismatched_rows_name_the_other_speaker(story):
@@ -127,7 +140,7 @@ def test_design_is_complete_and_mismatched_rows_name_the_other_speaker(story):
     assert len(speakers) == 2
     matched = [r for r in rows if not r.mismatched]
     assert sorted((r.speaker, r.condition) for r in matched) == sorted(
-        (s, c) for s in speakers for c in ("original", "no_head", "jdbn3"))
+        (s, c) for s in speakers for c in ("original", "jdbn3"))
     crossed = [r for r in rows if r.mismatched]
     assert sorted((r.speaker, r.training_speaker) for r in crossed) == [(speakers[0], speakers[1]),
                                                                         (speakers[1], speakers[0])]
