@@ -3,7 +3,8 @@
 Stages, each alone, at 640x480 and 1280x720:
   deform   FAPs -> vertices (RBF fields, jaw, eyelids, head rotation), numpy
   shade    vertex normals and fixed lights -> vertex colours, numpy
-  render   pyrender/EGL draw + readback of the 24k-triangle avatar (llvmpipe here: the CPU)
+  render   pyrender/EGL draw + readback of the 24k-triangle avatar (llvmpipe here: the CPU),
+           with 4x multisampling (the default) and without
   encode   ffmpeg libx264 (veryfast, crf 20) + AAC of frames already in memory
   end to end  render_video of one utterance: this process deforms, shades and draws while ffmpeg
            encodes in its own process; and two such videos at once in a 2-process spawn pool
@@ -95,6 +96,12 @@ def stage_figures(n, repeats):
             out[f"render {size[0]}x{size[1]}"] = n / best(
                 lambda: [r.render(v, c) for v, c in zip(verts, cols)], repeats)
             cpu[f"render {size[0]}x{size[1]}"] = cpu_ms(lambda: [r.render(v, c) for v, c in zip(verts, cols)], n)
+            r = frame_renderer(deformer.head.faces, len(deformer.neutral), size, antialias=False)
+            out[f"render {size[0]}x{size[1]}, no antialiasing"] = n / best(
+                lambda: [r.render(v, c) for v, c in zip(verts, cols)], repeats)
+            cpu[f"render {size[0]}x{size[1]}, no antialiasing"] = cpu_ms(
+                lambda: [r.render(v, c) for v, c in zip(verts, cols)], n)
+            r = frame_renderer(deformer.head.faces, len(deformer.neutral), size)
 
             def encode():
                 with VideoWriter(Path(tmp) / "e.mp4", size, 30, wav) as w:
@@ -143,7 +150,7 @@ def _ffmpeg_testsrc(size, n, wav, out):
                     "-profile:v", "high", "-pix_fmt", "yuv420p", "-c:a", "aac", str(out)], check=True)
 
 
-def one_video(n, size, seed):
+def one_video(n, size, seed, antialias=True):
     """Render one synthetic utterance of n frames end to end; returns seconds."""
     from synthesis.render import render_video
 
@@ -151,7 +158,7 @@ def one_video(n, size, seed):
         wav = Path(tmp) / "a.wav"
         write_wav(wav, n / 30)
         t0 = time.perf_counter()
-        render_video(synthetic_faps(n, seed=seed), 30, wav, Path(tmp) / "v.mp4", size=size)
+        render_video(synthetic_faps(n, seed=seed), 30, wav, Path(tmp) / "v.mp4", size=size, antialias=antialias)
         return time.perf_counter() - t0
 
 
@@ -166,6 +173,10 @@ def end_to_end(n, repeats):
             t0 = time.perf_counter()
             list(pool.map(one_video, [n, n], [size] * 2, [0, 1]))
             out[f"end to end, 2 videos at once {size[0]}x{size[1]}"] = 2 * n / (time.perf_counter() - t0)
+        list(pool.map(one_video, [10, 10], [SIZES[0]] * 2, [0, 1], [False] * 2))
+        t0 = time.perf_counter()
+        list(pool.map(one_video, [n, n], [SIZES[0]] * 2, [0, 1], [False] * 2))
+        out["end to end, 2 videos at once 640x480, no antialiasing"] = 2 * n / (time.perf_counter() - t0)
     return out
 
 
@@ -188,8 +199,9 @@ def main(argv=None):
     for name, ms in cpu.items():
         print(f"  {name:48s} {ms:8.1f}")
     for w, h in SIZES:
-        per_frame = cpu["deform"] + cpu["shade"] + cpu[f"render {w}x{h}"] + cpu[f"encode {w}x{h}"]
-        print(f"  all stages {w}x{h}: {per_frame:.1f} ms, so at most {2000 / per_frame:.0f} fps on 2 idle cores")
+        for aa in ("", ", no antialiasing"):
+            per_frame = cpu["deform"] + cpu["shade"] + cpu[f"render {w}x{h}{aa}"] + cpu[f"encode {w}x{h}"]
+            print(f"  all stages {w}x{h}{aa}: {per_frame:.1f} ms, so at most {2000 / per_frame:.0f} fps on 2 idle cores")
     print("  target: end to end >= 30 fps at 640x480 using both cores")
 
 

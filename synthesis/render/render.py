@@ -38,23 +38,24 @@ def resample_faps(faps, fps, video_fps, n_frames):
     return np.stack([np.interp(dst, src, faps[:, k]) for k in range(N_FAPS)], axis=1)
 
 
-def render_frames(faps, size=DEFAULT_SIZE):
-    """Yield (H, W, 3) uint8 frames, one per row of ``faps`` (T, 68)."""
+def render_frames(faps, size=DEFAULT_SIZE, antialias=True):
+    """Yield (H, W, 3) uint8 frames, one per row of ``faps`` (T, 68); ``antialias``: 4x MSAA or none."""
     from .scene import frame_renderer
 
     deformer, shader = _pipeline()
-    renderer = frame_renderer(deformer.head.faces, len(deformer.neutral), size)
+    renderer = frame_renderer(deformer.head.faces, len(deformer.neutral), size, antialias)
     for row in np.asarray(faps, float):
         v = deformer.vertices(row)
         yield renderer.render(v, shader.colours(v))
 
 
-def render_video(faps, fps, wav_path, out_path, size=DEFAULT_SIZE, video_fps=DEFAULT_VIDEO_FPS):
+def render_video(faps, fps, wav_path, out_path, size=DEFAULT_SIZE, video_fps=DEFAULT_VIDEO_FPS, antialias=True):
     """Render ``faps`` (T, 68) sampled at ``fps`` with the audio of ``wav_path`` to the mp4 ``out_path``.
 
     The video has round(audio duration x video_fps) frames, so its duration is within one frame of
     the audio's; FAPs are resampled to ``video_fps`` (padded with their last frame or cut to fit).
     The file is written to a temporary name beside ``out_path`` and renamed when complete.
+    ``antialias=False`` drops the 4x multisampling: jagged edges, about half the CPU time per frame.
     Returns ``{"frames", "fps", "duration", "size"}`` (duration of the video track, seconds).
     """
     from .scene import check_size
@@ -68,7 +69,7 @@ def render_video(faps, fps, wav_path, out_path, size=DEFAULT_SIZE, video_fps=DEF
     os.close(fd)
     try:
         with VideoWriter(tmp, size, video_fps, wav_path) as writer:
-            for frame in render_frames(frames, size):
+            for frame in render_frames(frames, size, antialias):
                 writer.write(frame)
         os.replace(tmp, out_path)
     except BaseException:

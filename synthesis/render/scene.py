@@ -26,9 +26,11 @@ def check_size(size):
 class FrameRenderer:
     """Draws (N, 3) vertices with (N, 3) sRGB colours over the faces given at construction."""
 
-    def __init__(self, faces, n_vertices, size):
+    def __init__(self, faces, n_vertices, size, antialias=True):
         width, height = check_size(size)
         self.n = n_vertices
+        self.antialias = antialias
+        self._samples_set_for = None  # (width, height) whose framebuffer has our sample count
         self._scene = pyrender.Scene(bg_color=[*BACKGROUND, 1.0], ambient_light=[0.0, 0.0, 0.0])
         material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[1.0, 1.0, 1.0, 1.0], doubleSided=False)
         self._primitive = pyrender.Primitive(
@@ -54,6 +56,22 @@ class FrameRenderer:
         width, height = check_size(size)
         self._renderer.viewport_width, self._renderer.viewport_height = width, height
 
+    def _set_samples(self):
+        """pyrender always multisamples 4x; without antialiasing, give its buffers one sample instead.
+
+        llvmpipe's 4x MSAA about doubles the CPU time of a frame (see bench/bench_render.py).
+        """
+        if self.antialias or self._samples_set_for == self.size:
+            return
+        width, height = self.size
+        gl_renderer = self._renderer._renderer
+        gl_renderer.viewport_width, gl_renderer.viewport_height = width, height
+        gl_renderer._configure_main_framebuffer()
+        for buffer, fmt in ((gl_renderer._main_cb_ms, GL.GL_RGBA), (gl_renderer._main_db_ms, GL.GL_DEPTH_COMPONENT24)):
+            GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, buffer)
+            GL.glRenderbufferStorageMultisample(GL.GL_RENDERBUFFER, 0, fmt, width, height)
+        self._samples_set_for = self.size
+
     def _read_colour(self, scene, flags):
         width, height = self.size
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self._renderer._renderer._main_fb_ms)
@@ -77,15 +95,25 @@ class FrameRenderer:
             self._renderer._platform.make_current()
             GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self._primitive._buffers[0])
             GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self._buffer.nbytes, self._buffer)
+        self._renderer._platform.make_current()
+        self._set_samples()
         colour, _ = self._renderer.render(self._scene, flags=pyrender.RenderFlags.FLAT)
         return colour
 
 
-def frame_renderer(faces, n_vertices, size):
-    """The process's renderer for this mesh, resized to ``size``; made lazily, once per process."""
+def frame_renderer(faces, n_vertices, size, antialias=True):
+    """The process's renderer for this mesh, resized to ``size``; made lazily, once per process.
+
+    ``antialias``: 4x multisampling (True) or none.
+    """
     global _RENDERER
     if _RENDERER is None or _RENDERER.n != n_vertices:
-        _RENDERER = FrameRenderer(faces, n_vertices, size)
+        _RENDERER = FrameRenderer(faces, n_vertices, size, antialias)
     elif _RENDERER.size != check_size(size):
         _RENDERER.resize(size)
+    if _RENDERER.antialias != antialias:
+        _RENDERER._renderer._platform.make_current()
+        _RENDERER.antialias = antialias
+        _RENDERER._samples_set_for = None
+        _RENDERER._renderer._renderer._delete_main_framebuffer()  # pyrender remakes it, 4x
     return _RENDERER

@@ -60,3 +60,14 @@ def test_closing_the_eyelids_hides_the_whites_of_the_eyes(frames):
 def test_sizes_must_be_positive_and_even(size):
     with pytest.raises(ValueError, match="even"):
         check_size(size)
+
+
+def test_without_antialiasing_the_same_picture_with_hard_edges():
+    pose = np.zeros((1, 68))
+    smooth = next(render_frames(pose, SIZE)).astype(int)
+    hard = next(render_frames(pose, SIZE, antialias=False)).astype(int)
+    again = next(render_frames(pose, SIZE)).astype(int)
+    np.testing.assert_array_equal(again, smooth)          # switching back restores 4x multisampling
+    diff = np.abs(smooth - hard).sum(-1)
+    assert 0 < (diff > 0).mean() < 0.2                    # only edge pixels differ
+    assert np.abs(smooth - hard).mean() < 2
