@@ -137,18 +137,20 @@ def test_motion_files_agree_with_each_other_and_the_audio(tiny_corpus):
 def test_face_parts_move(tiny_corpus):
     corpus = open_corpus(tiny_corpus)
     idx = {m: MARKERS.index(m) for m in ("LBRO2", "LLID", "CH2", "Mou7", "TNOSE", "LHD")}
-    brow, lid, chin, nose, band = [], [], [], [], []
+    brow, lid, chin, lip, nose, band = [], [], [], [], [], []
     for u in corpus.utterances():
         _, xyz = corpus.markers(u)
         y = xyz[:, :, 1]
         brow.append(np.ptp(y[:, idx["LBRO2"]]))
         lid.append(np.median(y[:, idx["LLID"]]) - y[:, idx["LLID"]].min())
         chin.append(np.ptp(y[:, idx["CH2"]]))
+        lip.append(np.ptp(y[:, idx["Mou7"]]))
         nose.append(np.ptp(xyz[:, idx["TNOSE"]], axis=0).max())
         band.append(np.ptp(xyz[:, idx["LHD"]], axis=0).max())
     assert np.median(brow) > 2.0             # eyebrows raise and lower by millimetres
     assert max(lid) > 5.0                    # blinks close the eyelid markers
     assert np.median(chin) > 4.0             # the jaw opens while speaking
+    assert np.median(lip) > 3.0              # and the lower lip goes with it
     assert max(nose) < 1e-3 and max(band) < 1e-3   # rigid markers stay put in MOCAP_rotated
 
 
