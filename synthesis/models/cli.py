@@ -38,7 +38,7 @@ def _train(args):
     from tqdm.auto import tqdm
 
     from synthesis.corpus import open_corpus
-    from synthesis.evaluate.splits import train_test_split
+    from synthesis.evaluate.splits import SCHEME, train_test_split
     from synthesis.features import FEATURE_VERSION, load_streams
 
     from . import make_model
@@ -54,11 +54,10 @@ def _train(args):
     streams = [load_streams(corpus, utt) for utt in tqdm(train, desc=f"features {args.speaker}", unit="utt")]
     model.fit(streams)
     meta = corpus.metadata
+    split = {"scheme": SCHEME, "seed": args.seed, "train": [u.id for u in train], "test": [u.id for u in test]}
     model.save(args.out, metadata={
         "corpus_id": meta["corpus_id"], "corpus_label": corpus.label, "synthetic": bool(meta.get("synthetic")),
-        "speaker": args.speaker, "split": {"seed": args.seed, "train": [u.id for u in train],
-                                           "test": [u.id for u in test]},
-        "feature_version": FEATURE_VERSION})
+        "speaker": args.speaker, "split": split, "feature_version": FEATURE_VERSION})
     print(f"{model.name} on {args.speaker} of {corpus.label}: {len(train)} training utterances, "
           f"{model.n_parameters} parameters, saved to {args.out}")
 

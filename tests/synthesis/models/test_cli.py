@@ -4,7 +4,7 @@ import pytest
 
 from synthesis.__main__ import main
 from synthesis.corpus import open_corpus
-from synthesis.evaluate.splits import train_test_split
+from synthesis.evaluate.splits import SCHEME, train_test_split
 from synthesis.features import load_streams
 from synthesis.models import load_model
 
@@ -20,7 +20,7 @@ def test_train_saves_a_model_with_its_corpus_seed_and_split(tiny_corpus, tmp_pat
     assert model.name == "jdbn3" and model.states == {"n_states": 4} and model.seed == 3
     meta = model.metadata
     assert meta["corpus_id"] == corpus.metadata["corpus_id"] and meta["synthetic"] is True
-    assert meta["split"] == {"seed": 3, "train": [u.id for u in train], "test": [u.id for u in test]}
+    assert meta["split"] == {"scheme": SCHEME, "seed": 3, "train": [u.id for u in train], "test": [u.id for u in test]}
     assert meta["n_sequences"] == len(train)
     speech = load_streams(corpus, test[0]).speech
     head, eyebrow = model.synthesize(speech)
