@@ -205,14 +205,13 @@ def _skin(rows=100, cols=88):
     faces = np.vstack([faces, np.stack([np.full(cols, pole), ring, (ring + 1) % cols], -1)])
     Y = V[:, 1]
     Xv = V[:, 0]
-    alpha_v = np.append(A.ravel(), 0.0)
     hair_v = np.append(hair.ravel(), 1.0)
     front_v = np.append(front.ravel(), 0.0)
     lip = _lip_colour_mask(Xv, Y) * front_v
     brow = _brow_mask(Xv, Y) * front_v * (1 - hair_v)
     cloth = smoothstep((-0.180 - Y) / 0.01)
     colour = np.tile(SKIN_RGB, (len(V), 1))
-    # a little warmth on cheeks and nose tip, darker under the jaw
+    # a little warmth on the cheeks
     blush = 0.05 * _gauss((np.abs(Xv) - 0.045) / 0.015) * _gauss((Y + 0.03) / 0.015) * front_v
     colour = colour * (1 - blush[:, None]) + blush[:, None] * np.array([0.85, 0.45, 0.45])
     for mask, rgb in ((lip, LIP_RGB), (brow, BROW_RGB), (hair_v, HAIR_RGB), (cloth, CLOTH_RGB)):
@@ -239,8 +238,10 @@ def _skin(rows=100, cols=88):
     material = np.concatenate([material, material[split]])
     is_lower = np.zeros(len(V), bool)
     is_lower[lower_copy] = True
-    corners = i_m * cols + np.array([np.argmin(np.where(row_front & (row_x > 0), np.abs(row_x - MOUTH_HALF), 9)),
-                                     np.argmin(np.where(row_front & (row_x < 0), np.abs(row_x + MOUTH_HALF), 9))])
+    # the corners are the first shared (not split) vertices either side
+    outside = row_front & ~inside
+    corners = i_m * cols + np.array([np.argmin(np.where(outside & (row_x > 0), row_x, 9)),
+                                     np.argmin(np.where(outside & (row_x < 0), -row_x, 9))])
     return dict(V=V, F=faces, colour=colour, material=material, is_lower=is_lower,
                 mouth_row=split, mouth_lower=lower_copy, mouth_corners=corners,
                 front=np.concatenate([front_v, front_v[split]]))
