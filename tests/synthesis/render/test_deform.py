@@ -106,3 +106,24 @@ def test_mpeg4_signs_yaw_left_pitch_down_roll_right(deformer):
     assert deformer.vertices(frame(f49=20000))[nose, 0] > deformer.neutral[nose, 0]   # towards +x, her left
     assert deformer.vertices(frame(f48=20000))[nose, 1] < deformer.neutral[nose, 1]   # nods down
     assert deformer.vertices(frame(f50=20000))[top, 0] < deformer.neutral[top, 0]     # tilts to her right
+
+
+def project(points, size=(640, 480)):
+    """(N, 2) pixel positions of (N, 3) head-frame points through the renderer's fixed camera."""
+    from synthesis.render.scene import CAMERA_POSITION, CAMERA_YFOV
+    from synthesis.render.gl import pyrender
+
+    P = pyrender.PerspectiveCamera(yfov=CAMERA_YFOV, znear=0.3, zfar=1.5).get_projection_matrix(*size)
+    clip = np.c_[points - CAMERA_POSITION, np.ones(len(points))] @ P.T
+    ndc = clip[:, :2] / clip[:, 3:]
+    return np.c_[(ndc[:, 0] + 1) / 2 * size[0], (1 - ndc[:, 1]) / 2 * size[1]]
+
+
+@pytest.mark.parametrize("roll", [-0.2, 0.1, 0.3])
+def test_head_roll_turns_the_line_between_the_pupils_on_screen_by_the_roll(deformer, roll):
+    fp = deformer.head.fp
+    v = deformer.vertices(frame(f50=roll / 1e-5))
+    left, right = project(v[[fp["3.5"], fp["3.6"]]])
+    dx, dy = left - right              # image y grows downwards
+    # a positive roll tilts the top of the head to her right, so her left pupil (screen right) rises
+    assert np.arctan2(-dy, dx) == pytest.approx(roll, abs=1e-6)
