@@ -12,6 +12,7 @@ from django.http import Http404, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.utils import timezone
+from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_POST
 
 from evalsite.lib import opaque_id
@@ -54,6 +55,7 @@ def _external_id(request, study):
     return None, "this study link needs a PROLIFIC_PID or an invite token"
 
 
+@never_cache
 @require_GET
 def study_entry(request, code):
     study = Study.objects.filter(code=code, active=True).first() if OPAQUE_ID.fullmatch(code) else None
@@ -108,6 +110,7 @@ def _trial_context(rater, trial, config):
     }
 
 
+@never_cache
 @require_GET
 def rater_home(request, token):
     rater = _rater(token)

@@ -102,3 +102,25 @@ def test_a_study_whose_design_cannot_be_built_is_not_open(client, small_set):
     Stimulus.objects.filter(stimulus_set=small_set, condition="jdbn3").update(condition="jdbn2")
     response, rater = enter(client, study)
     assert response.status_code == 404 and rater is None and b"not open yet" in response.content
+
+
+def test_rate_limit_behind_a_trusted_proxy_counts_the_forwarded_address(client, small_set, settings):
+    settings.VPL_ENTRY_RATE_PER_MINUTE = 1
+    settings.VPL_TRUSTED_PROXIES = 1
+    study = make_study(small_set)
+    url = reverse("study_entry", args=[study.code])
+
+    def hit(pid, forwarded):
+        return client.get(url, {"PROLIFIC_PID": pid}, REMOTE_ADDR="127.0.0.1", HTTP_X_FORWARDED_FOR=forwarded).status_code
+
+    assert hit("A", "203.0.113.5") == 302
+    assert hit("B", "203.0.113.6") == 302  # another rater behind the same proxy
+    assert hit("C", "198.51.100.1, 203.0.113.5") == 429  # a forged left entry does not help
+    assert hit("D", "not-an-ip") == 302  # unparseable: the proxy's own address, first hit
+
+
+def test_rater_pages_are_never_cached(client, small_set):
+    study = make_study(small_set)
+    response, rater = enter(client, study)
+    assert "no-store" in response["Cache-Control"]
+    assert "no-store" in client.get(reverse("rater_home", args=[rater.token]))["Cache-Control"]
