@@ -12,13 +12,17 @@ import pandas as pd
 
 @dataclass(frozen=True)
 class ScreeningRules:
-    max_attention_failures: int = 0  # a rater failing more attention checks than this is excluded
+    max_attention_failures: int = 0  # instructed (and any other non-repeat) checks failed: more excludes
+    # A repeated stimulus answered differently once is ordinary rater inconsistency (two near-equal videos
+    # are a coin toss), not inattention; more than this many inconsistencies exclude.
+    max_repeat_failures: int = 1
     min_score_sd: float = 0.25  # straight-lining: SD of a rater's scores below this (0..5 scale)
     min_median_rt_ms: float = 1500.0  # too fast: median response time below this
     max_playback_failure_rate: float = 0.2  # more than this share of trials failed to play
 
     def describe(self):
-        return (f"A rater is excluded who failed more than {self.max_attention_failures} attention check(s), "
+        return (f"A rater is excluded who failed more than {self.max_attention_failures} instructed attention "
+                f"check(s) or answered more than {self.max_repeat_failures} repeated stimulus inconsistently, "
                 f"whose ratings have SD < {self.min_score_sd:g} (straight-lining), whose median response time "
                 f"is < {self.min_median_rt_ms:g} ms, or whose playback failed on more than "
                 f"{100 * self.max_playback_failure_rate:g}% of trials. Attention-check trials and trials whose "
@@ -43,6 +47,7 @@ def data_rows(frame):
     return frame[keep]
 
 
+REPEAT = "repeat"  # the studies' attention_check value for a repeated stimulus
 _TRIAL_COLUMNS = ("rater", "attention_check", "attention_passed", "playback_failed", "response_time_ms")
 
 
@@ -65,11 +70,17 @@ def screen_raters(ratings, preferences=None, rules=ScreeningRules()):
     if "attention_check" in trials:
         checks = trials[trials["attention_check"].fillna("").astype(str).str.len() > 0]
         failed = checks["attention_passed"].map(lambda v: v is False) if "attention_passed" in checks else False
+        failed = pd.Series(failed, index=checks.index, dtype=bool)
+        repeat = checks["attention_check"].astype(str) == REPEAT
+
+        def per_rater(mask):
+            return mask.groupby(checks["rater"]).sum().reindex(out.index, fill_value=0)
+
         out["attention_checks"] = checks.groupby("rater").size().reindex(out.index, fill_value=0)
-        out["attention_failures"] = pd.Series(failed, index=checks.index).groupby(checks["rater"]).sum().reindex(
-            out.index, fill_value=0)
+        out["attention_failures"] = per_rater(failed & ~repeat)
+        out["repeat_failures"] = per_rater(failed & repeat)
     else:
-        out["attention_checks"] = out["attention_failures"] = np.nan
+        out["attention_checks"] = out["attention_failures"] = out["repeat_failures"] = np.nan
     if "playback_failed" in trials:
         failed = trials["playback_failed"].map(lambda v: v is True)
         out["playback_failures"] = failed.groupby(trials["rater"]).sum()
@@ -81,6 +92,7 @@ def screen_raters(ratings, preferences=None, rules=ScreeningRules()):
     out["score_sd"] = scored.groupby("rater")["score"].std(ddof=0) if scored is not None else np.nan
     reasons = pd.DataFrame({
         "attention": out["attention_failures"] > rules.max_attention_failures,
+        "inconsistent repeats": out["repeat_failures"] > rules.max_repeat_failures,
         "straight-lining": out["score_sd"] < rules.min_score_sd,
         "too fast": out["median_rt_ms"] < rules.min_median_rt_ms,
         "playback": out["playback_failure_rate"] > rules.max_playback_failure_rate,
@@ -100,6 +112,7 @@ def summary(screened, rules, ratings=None, preferences=None):
             reasons[reason] = reasons.get(reason, 0) + 1
     available = {
         "attention": any(f is not None and "attention_check" in f for f in (ratings, preferences)),
+        "inconsistent repeats": any(f is not None and "attention_check" in f for f in (ratings, preferences)),
         "straight-lining": ratings is not None,
         "too fast": any(f is not None and "response_time_ms" in f for f in (ratings, preferences)),
         "playback": any(f is not None and "playback_failed" in f for f in (ratings, preferences)),

@@ -16,6 +16,12 @@ def planted():
     check = ratings.index[ratings.rater == "r03"][:2]
     ratings.loc[check, "attention_check"] = "instructed"
     ratings.loc[check, "attention_passed"] = ["True", "False"]  # one failure
+    repeats = ratings.index[ratings.rater == "r00"][:2]
+    ratings.loc[repeats, "attention_check"] = "repeat"
+    ratings.loc[repeats, "attention_passed"] = ["False", "True"]  # one inconsistent repeat: tolerated
+    repeats = prefs.index[prefs.rater == "r05"][:2]
+    prefs.loc[repeats, "attention_check"] = "repeat"
+    prefs.loc[repeats, "attention_passed"] = ["False", "False"]  # two: excluded
     failed = prefs.index[prefs.rater == "r04"]
     prefs.loc[failed, "playback_failed"] = True  # every preference trial failed to play
     return clean_ratings(ratings), clean_preferences(prefs)
@@ -30,15 +36,17 @@ def test_each_rule_catches_its_rater(planted):
     assert table.loc["r04", "reasons"] == "playback"
     assert table.loc["r04", "playback_failure_rate"] == pytest.approx(6 / (18 + 6))
     assert not table.loc["r00", "excluded"] and table.loc["r00", "reasons"] == ""
-    assert table["excluded"].sum() == 4
+    assert (table.loc["r00", "repeat_failures"], table.loc["r00", "attention_failures"]) == (1, 0)
+    assert table.loc["r05", "reasons"] == "inconsistent repeats" and table.loc["r05", "repeat_failures"] == 2
+    assert table["excluded"].sum() == 5
     s = summary(table.reset_index(), ScreeningRules(), *planted)
-    assert s["n_excluded"] == 4 and s["by_reason"] == {"straight-lining": 1, "too fast": 1, "attention": 1,
-                                                        "playback": 1}
-    assert s["excluded_raters"] == ["r01", "r02", "r03", "r04"] and "SD < 0.25" in s["rule"]
+    assert s["n_excluded"] == 5 and s["by_reason"] == {"straight-lining": 1, "too fast": 1, "attention": 1,
+                                                        "playback": 1, "inconsistent repeats": 1}
+    assert s["excluded_raters"] == ["r01", "r02", "r03", "r04", "r05"] and "SD < 0.25" in s["rule"]
 
 
 def test_thresholds_are_configurable(planted):
-    lenient = ScreeningRules(max_attention_failures=1, min_score_sd=0, min_median_rt_ms=0,
+    lenient = ScreeningRules(max_attention_failures=1, max_repeat_failures=2, min_score_sd=0, min_median_rt_ms=0,
                              max_playback_failure_rate=1)
     assert not screen_raters(*planted, rules=lenient)["excluded"].any()
 
@@ -50,11 +58,11 @@ def test_checks_without_columns_are_skipped():
     assert table["median_rt_ms"].isna().all() and table["attention_failures"].isna().all()
     assert not table["excluded"].any()
     s = summary(table, ScreeningRules(), ratings, None)
-    assert s["checks_available"] == {"attention": False, "straight-lining": True, "too fast": False,
-                                     "playback": False}
+    assert s["checks_available"] == {"attention": False, "inconsistent repeats": False, "straight-lining": True,
+                                     "too fast": False, "playback": False}
 
 
 def test_data_rows_drop_checks_and_failed_playback(planted):
     ratings, prefs = planted
-    assert len(data_rows(ratings)) == len(ratings) - 2
-    assert len(data_rows(prefs)) == len(prefs) - 6
+    assert len(data_rows(ratings)) == len(ratings) - 4
+    assert len(data_rows(prefs)) == len(prefs) - 6 - 2

@@ -28,6 +28,7 @@ class Command(BaseCommand):
         parser.add_argument("--tie-rule", choices=TIE_RULES, default="exclude")
         defaults = ScreeningRules()
         parser.add_argument("--max-attention-failures", type=int, default=defaults.max_attention_failures)
+        parser.add_argument("--max-repeat-failures", type=int, default=defaults.max_repeat_failures)
         parser.add_argument("--min-score-sd", type=float, default=defaults.min_score_sd)
         parser.add_argument("--min-median-rt-ms", type=float, default=defaults.min_median_rt_ms)
         parser.add_argument("--max-playback-failure-rate", type=float, default=defaults.max_playback_failure_rate)
@@ -45,8 +46,7 @@ class Command(BaseCommand):
                 preferences = read_preferences_csv(opts["preferences"]) if opts["preferences"] else None
             except TableError as exc:
                 raise CommandError(str(exc)) from None
-        rules = ScreeningRules(opts["max_attention_failures"], opts["min_score_sd"], opts["min_median_rt_ms"],
-                               opts["max_playback_failure_rate"])
+        rules = ScreeningRules(**{field: opts[field] for field in ScreeningRules.__dataclass_fields__})
         html = build_report(ratings, preferences, opts["out"], label=label, seed=opts["seed"],
                             synthetic=synthetic, exclude_screened=opts["exclude_screened"],
                             tie_rule=opts["tie_rule"], rules=rules, n_boot=opts["bootstrap"])
