@@ -48,9 +48,12 @@ def make_config(corpus, model, train_speaker, test_speakers, seed, states=None, 
                 smooth=False, model_options=None, keep_outputs=False):
     """One task's config. ``test_speakers`` lists whose test splits are synthesised and scored;
     ``keep_outputs`` returns the synthesised stream of a one-stream model (Fig. 6's Separate sweep)."""
+    from synthesis.features import FEATURE_VERSION
+
     return {
         "corpus_id": corpus.metadata.get("corpus_id"),
         "corpus_fingerprint": corpus_fingerprint(corpus),
+        "feature_version": FEATURE_VERSION,
         "model": model,
         "states": dict(states or ({} if model == ORIGINAL else PAPER_STATES[model])),
         "train_speaker": train_speaker,
@@ -76,16 +79,14 @@ _MEMO = {}
 def _load_motion_streams(corpus, utt, feature_cache):
     """Streams with the speech, head and eyebrow of ``utt`` (FAPs zeroed: no metric reads them), or a
     string saying why its features could not be extracted."""
-    from synthesis.features import load_streams
-    from synthesis.features.gaps import MotionGapError
-    from synthesis.features.prosody import ProsodyError
+    from synthesis.features import SkippedUtterance, load_streams
 
     key = (str(corpus.root), str(feature_cache), utt.id)
     if key not in _MEMO:
         try:
             s = load_streams(corpus, utt, feature_cache)
             _MEMO[key] = (s.speech, s.head, s.eyebrow, s.fps)
-        except (MotionGapError, ProsodyError) as exc:
+        except SkippedUtterance as exc:
             _MEMO[key] = str(exc)
     entry = _MEMO[key]
     if isinstance(entry, str):
