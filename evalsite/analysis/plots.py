@@ -13,7 +13,9 @@ from .tables import condition_name  # noqa: E402
 SVG_RC = {"svg.hashsalt": "visual-prosody-lab", "svg.fonttype": "path"}
 
 
-def _stamp(fig, note):
+def _finish(fig, note):
+    """Lay out the figure, leaving a strip at the bottom for the note (the synthetic-data label)."""
+    fig.tight_layout(rect=(0, 0.05, 1, 1) if note else None)
     if note:
         fig.text(0.99, 0.01, note, ha="right", va="bottom", fontsize=8, color="#b00020")
 
@@ -28,8 +30,7 @@ def naturalness(means, note=""):
     ax.set_ylim(0, 5)
     ax.set_ylabel("naturalness (0-5)")
     ax.set_title("Mean naturalness per condition (95% CI, bootstrap over raters)", fontsize=10)
-    _stamp(fig, note)
-    fig.tight_layout()
+    _finish(fig, note)
     return fig
 
 
@@ -53,8 +54,7 @@ def preferences(table, method="normal", level="95", note=""):
     ax.set_xlabel("proportion of decisive choices" if (table["tie_rule"] == "exclude").all() else
                   "proportion of choices (ties split)")
     ax.set_title(f"Preferences ({level}% CI, {method.replace('_', '-')} interval)", fontsize=10)
-    _stamp(fig, note)
-    fig.tight_layout()
+    _finish(fig, note)
     return fig
 
 
@@ -74,8 +74,7 @@ def mismatch(per_speaker, note=""):
     ax.set_ylabel("naturalness (0-5)")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title("jDBN-3, matched vs mismatched training speaker", fontsize=10)
-    _stamp(fig, note)
-    fig.tight_layout()
+    _finish(fig, note)
     return fig
 
 
@@ -90,8 +89,7 @@ def distribution(ratings, conditions, note=""):
     ax.set_ylim(-0.1, 5.1)
     ax.set_ylabel("score")
     ax.set_title("Distribution of ratings per condition", fontsize=10)
-    _stamp(fig, note)
-    fig.tight_layout()
+    _finish(fig, note)
     return fig
 
 
