@@ -1,4 +1,6 @@
 from django.contrib import admin
+from django.urls import reverse
+from django.utils.html import format_html
 
 from .models import Invite, Rater, Response, Study, Trial
 
@@ -11,10 +13,14 @@ class InviteInline(admin.TabularInline):
 
 @admin.register(Study)
 class StudyAdmin(admin.ModelAdmin):
-    list_display = ["slug", "title", "kind", "stimulus_set", "active", "created"]
+    list_display = ["slug", "title", "kind", "stimulus_set", "active", "created", "dashboard"]
     list_filter = ["kind", "active"]
     readonly_fields = ["code", "created"]
     inlines = [InviteInline]
+
+    @admin.display(description="dashboard")
+    def dashboard(self, study):
+        return format_html('<a href="{}">dashboard</a>', reverse("study_dashboard", args=[study.slug]))
 
 
 @admin.register(Rater)

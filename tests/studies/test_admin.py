@@ -1,0 +1,26 @@
+"""The Django admin for studies, raters, trials and answers (staff only, config validated)."""
+from django.contrib.auth.models import User
+from django.urls import reverse
+
+from evalsite.studies.models import Study
+
+from .factories import enter, make_study
+
+
+def test_admin_lists_studies_and_raters_and_refuses_bad_config(client, small_set):
+    study = make_study(small_set)
+    enter(client, study)
+    assert client.get(reverse("admin:studies_study_changelist")).status_code == 302
+    User.objects.create_superuser("admin", password="pw-admin-123")
+    client.login(username="admin", password="pw-admin-123")
+    listing = client.get(reverse("admin:studies_study_changelist"))
+    assert listing.status_code == 200 and reverse("study_dashboard", args=[study.slug]).encode() in listing.content
+    assert client.get(reverse("admin:studies_rater_changelist")).status_code == 200
+    assert client.get(reverse("admin:studies_trial_changelist")).status_code == 200
+    assert client.get(reverse("admin:studies_response_changelist")).status_code == 200
+    form = {"slug": "bad", "title": "Bad", "kind": "rating", "stimulus_set": small_set.pk, "seed": 1,
+            "completion_code": "x", "config": '{"sesions": 2}', "active": "on",
+            "invites-TOTAL_FORMS": 0, "invites-INITIAL_FORMS": 0}
+    r = client.post(reverse("admin:studies_study_add"), form)
+    assert r.status_code == 200 and b"unknown rating study option(s): sesions" in r.content
+    assert not Study.objects.filter(slug="bad").exists()
