@@ -21,8 +21,9 @@ $(VENV)/.installed: requirements.txt
 
 setup: $(VENV)/.installed
 
+# `make demo DEMO_ARGS=--full` builds the paper's 220 videos.
 demo: setup
-	bash scripts/demo
+	bash scripts/demo $(DEMO_ARGS)
 
 test: setup test-sqlite test-postgres
 
