@@ -184,7 +184,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames and repeats")
     args = parser.parse_args(argv)
-    n, repeats = (30, 1) if args.quick else (90, 2)
+    n, repeats = (30, 1) if args.quick else (60, 2)
     figures, cpu = stage_figures(n, repeats)
     figures.update(end_to_end(n, repeats))
     print(f"talking-head renderer, {n} frames of synthetic FAPs, frames per second (best of {repeats}; shared CPU)")
