@@ -1,6 +1,5 @@
 """Inter-rater agreement: ICC(2,1) and ICC(2,k) (Shrout & Fleiss 1979) and Krippendorff's alpha (interval)."""
 import numpy as np
-import pandas as pd
 
 TARGET_KEYS = ("sentence", "condition", "mismatched", "training_speaker")
 
@@ -74,11 +73,8 @@ def agreement(ratings):
     rounded = np.round(data, 1)
     result["alpha_interval_rounded"] = krippendorff_alpha_interval(rounded)
     # Alpha is undefined (0/0) when every score is the same value.
+    distinct = np.unique(rounded[~np.isnan(rounded)])
     result["alpha_interval_rounded_krippendorff_pkg"] = float(krippendorff.alpha(
-        reliability_data=rounded, level_of_measurement="interval")) if len(np.unique(rounded[~np.isnan(rounded)])) > 1 \
-        else np.nan
+        reliability_data=rounded, level_of_measurement="interval")) if len(distinct) > 1 else np.nan
     return result
 
-
-def agreement_table(result):
-    return pd.DataFrame([{k: v for k, v in result.items() if not isinstance(v, str)}])

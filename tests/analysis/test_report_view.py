@@ -12,7 +12,7 @@ from tests.studies.factories import make_stimulus_set, make_study
 @pytest.fixture
 def study(db, settings, tmp_path):
     settings.VAR_DIR = tmp_path
-    return make_study(make_stimulus_set("report-set", speakers=2, sentences=2), kind="rating")
+    return make_study(make_stimulus_set("report-set", speakers=2, sentences=2), kind="rating", sessions=1)
 
 
 def staff(client):
@@ -49,7 +49,7 @@ def test_report_from_simulated_raters_with_downloads(client, study, tmp_path):
                                   .streaming_content))
     assert results["meta"]["synthetic"] is True and results["all_raters"]["ratings"]["n_raters"] == 3
     table = results["screening_table"]
-    assert sum(row["playback_failures"] for row in table) > 0 and sum(row["attention_checks"] for row in table) >= 9
+    assert sum(row["playback_failures"] for row in table) > 0 and sum(row["attention_checks"] for row in table) == 6  # 1 instructed + 1 repeat each
     pdf = client.get(reverse("analysis_download", args=[study.slug, "report.pdf"]))
     assert pdf.status_code == 200 and b"".join(pdf.streaming_content).startswith(b"%PDF")
     assert 'attachment; filename="report.pdf"' in pdf["Content-Disposition"]
