@@ -16,6 +16,12 @@ def rate_by_click(page, fraction):
     return float(page.eval_on_selector("#score", "e => e.value"))
 
 
+def slider_looks(page, value):
+    """The slider's pixels with ``value`` set underneath (without touching it)."""
+    page.eval_on_selector("#score", f"e => e.value = {value}")
+    return page.locator(".slider-box input").screenshot()
+
+
 def test_rating_session_with_break_and_resume(page, live_server, e2e_set, shoot):
     study = make_study(e2e_set, slug="e2e-rating", stimuli_per_rater=6, practice=1, instructed_per_session=0,
                        repeats=1, sessions=2)
@@ -27,6 +33,7 @@ def test_rating_session_with_break_and_resume(page, live_server, e2e_set, shoot)
     # Practice: nothing can be answered before the video has played to the end.
     assert page.is_disabled("#submit") and page.is_disabled("#score")
     assert "untouched" in page.get_attribute("#score", "class")
+    assert slider_looks(page, 1.0) == slider_looks(page, 4.0)  # no thumb, no fill: no cue to the value
     page.wait_for_function("document.querySelector('video').readyState >= 1")
     page.evaluate("() => { document.querySelector('video').currentTime = 0.8; }")  # seek ahead
     page.click("#play")
@@ -34,6 +41,8 @@ def test_rating_session_with_break_and_resume(page, live_server, e2e_set, shoot)
     assert page.is_disabled("#submit")  # played, but the slider has not been touched
     clicked[trial_id(page)] = rate_by_click(page, 0.8)
     assert "untouched" not in page.get_attribute("#score", "class")
+    assert slider_looks(page, 1.0) != slider_looks(page, 4.0)  # the comparison can tell values apart
+    page.eval_on_selector("#score", f"e => e.value = {clicked[trial_id(page)]}")
     submit(page)
 
     # Session 1: one trial by mouse, one by keyboard (p plays, End then two Left arrows, Enter submits).
