@@ -26,11 +26,12 @@ from django.utils.dateparse import parse_datetime
 
 from synthesis.corpus import open_corpus
 from synthesis.corpus.base import EMOTION_CODES
+from synthesis.features.cache import file_digest
 from synthesis.parallel import run_tasks
 
 from .design import CONDITIONS, Design, get_design, plan
 from .models import Stimulus, StimulusSet
-from .tasks import partial_path, render_stimulus, sha256_file, train_model
+from .tasks import partial_path, render_stimulus, train_model
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")  # inherited by spawned render workers
 logger = logging.getLogger("stimuli")
@@ -152,7 +153,7 @@ def ensure_models(corpus_root, cache_dir, specs, seed, options, jobs, dask):
     todo = [spec for spec, path in specs.items() if not model_is_usable(path)]
     run_tasks(train_model, [(str(corpus_root), cache_dir, *spec, seed, options, str(specs[spec])) for spec in todo],
               jobs=jobs, dask=dask, desc="training models" if todo else None)
-    return {spec: sha256_file(path) for spec, path in specs.items()}, len(todo)
+    return {spec: file_digest(path) for spec, path in specs.items()}, len(todo)
 
 
 def is_finished(row, expected_model_checksum, videos, since):
@@ -162,7 +163,7 @@ def is_finished(row, expected_model_checksum, videos, since):
     if since is not None and (row.rendered is None or row.rendered < since):
         return False
     path = videos / row.file_name
-    return path.is_file() and sha256_file(path) == row.checksum
+    return path.is_file() and file_digest(path) == row.checksum
 
 
 def remove_partials(directory, ids):
@@ -231,6 +232,7 @@ def build_stimulus_set(design="paper", *, corpus_root=None, set_name=None, seed=
             stim_set.config.pop(REGENERATION, None)
             stim_set.save(update_fields=["config"])
         manifest = write_manifest(stim_set, corpus, splits, specs, model_checksums, where)
+    logger.info("stimulus set %s: %d videos, %d rendered, %d models trained", set_name, len(items), len(todo), trained)
     return BuildResult(stim_set, len(items), len(todo), len(items) - len(todo), trained,
                        time.monotonic() - start, manifest)
 

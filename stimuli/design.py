@@ -6,13 +6,13 @@ trained on each of the other four speakers, after speaker normalisation (20 mism
 """
 from dataclasses import dataclass, replace
 
+from synthesis.conditions import CONDITIONS, SOURCES, models_needed
 from synthesis.evaluate.splits import speaker_rng, train_test_split
 
-CONDITIONS = ("original", "no_eyebrow", "no_head", "separate", "only_head", "jdbn1", "jdbn2", "jdbn3")
 PAPER_EMOTIONS = ("sad", "hap", "ang", "fru", "neu")
 MISMATCHED_MODEL = "jdbn3"
-# Which trained model each condition animates with; marker-only conditions need none.
-MODEL_FOR = {"separate": "separate", "only_head": "separate", "jdbn1": "jdbn1", "jdbn2": "jdbn2", "jdbn3": "jdbn3"}
+# Which trained model each condition animates with (one at most); marker-only conditions need none.
+MODEL_FOR = {c: models_needed([c])[0] for c in SOURCES if models_needed([c])}
 # Random streams of splits.speaker_rng: 0 is the train/test split itself.
 PICK_STREAM = 1
 

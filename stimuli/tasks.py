@@ -4,7 +4,6 @@ Each task takes JSON-able arguments and returns a dict, so it runs the same in a
 on a Dask worker (sharing the file system) or inline. Nothing here touches the database: the
 parent registers results as they arrive.
 """
-import hashlib
 import os
 import secrets
 import shutil
@@ -14,19 +13,11 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from synthesis.evaluate.splits import train_test_split
+from synthesis.features.cache import file_digest
 
 NEUTRAL = "neu"
-KEY_FPS = 10
 # Condition names and labels that must never appear in a file a rater receives.
 BLIND_WORDS = ("original", "no_eyebrow", "no_head", "separate", "only_head", "jdbn", "eyebrow", "condition")
-
-
-def sha256_file(path):
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def partial_path(final):
@@ -91,7 +82,7 @@ def train_model(corpus_root, cache_dir, name, speaker, normalized, seed, options
         "corpus_id": source.corpus.metadata.get("corpus_id"), "speaker": speaker, "normalized": bool(normalized),
         "split_seed": int(seed), "train_utterances": [u.id for u in utts],
     })
-    return {"path": str(path), "checksum": sha256_file(path)}
+    return {"path": str(path), "checksum": file_digest(path)}
 
 
 def synthesized_motion(source, streams, job):
@@ -111,7 +102,8 @@ def synthesized_motion(source, streams, job):
     else:
         head, eyebrow = model.synthesize(streams.speech)
     fps = streams.fps
-    return {job["model"]: (smooth_head(head, fps, KEY_FPS, fps), smooth_eyebrow(eyebrow, fps, KEY_FPS, fps))}
+    return {job["model"]: (smooth_head(head, fps_in=fps, fps_out=fps),
+                           smooth_eyebrow(eyebrow, fps_in=fps, fps_out=fps))}
 
 
 def probe(path):
@@ -165,7 +157,7 @@ def render_stimulus(job):
     finally:
         partial_fap.unlink(missing_ok=True)
         shutil.rmtree(work, ignore_errors=True)
-    return {"id": job["stimulus_id"], "checksum": sha256_file(video_path), "duration": duration}
+    return {"id": job["stimulus_id"], "checksum": file_digest(video_path), "duration": duration}
 
 
 def work_dir(folder, stimulus_id):

@@ -13,7 +13,7 @@ from django.db import connection
 
 from stimuli.design import CONDITIONS
 from stimuli.models import Stimulus, StimulusSet
-from stimuli.tasks import sha256_file
+from synthesis.features.cache import file_digest
 
 # The mark makes pytest-django create the test database; the build itself commits from a subprocess.
 pytestmark = [pytest.mark.slow, pytest.mark.django_db]
@@ -103,7 +103,7 @@ def assert_intact(build, rows):
     assert len(rows) == TOTAL
     for row in rows.values():
         assert row.file_name == f"{row.id}.mp4"
-        assert sha256_file(build.videos / row.file_name) == row.checksum, row.key
+        assert file_digest(build.videos / row.file_name) == row.checksum, row.key
     assert not list(build.videos.glob(".*partial*"))
 
 
