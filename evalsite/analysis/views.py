@@ -44,7 +44,7 @@ def study_report(request, slug):
         return render(request, "analysis/no_data.html", {"study": study}, status=404)
     context = json.loads((out / "report_context.json").read_text())
     return render(request, "analysis/study_report.html",
-                  {**context, "study_name": study.title, "downloads": _downloads(study, out)})
+                  {**context, "study_name": study.title, "study_slug": study.slug, "downloads": _downloads(study, out)})
 
 
 @staff_required

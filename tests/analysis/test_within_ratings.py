@@ -86,6 +86,7 @@ def test_mixed_model_balanced_design_recovers_raw_differences():
     assert mm["wald_p"] < 1e-10
 
 
+@pytest.mark.filterwarnings("ignore::statsmodels.tools.sm_exceptions.ConvergenceWarning")
 def test_mixed_model_wald_matches_statsmodels():
     import statsmodels.formula.api as smf
 
