@@ -5,6 +5,9 @@ answers give a new report and a reload of unchanged data reuses the old one.
 """
 import hashlib
 import json
+import shutil
+import tempfile
+from pathlib import Path
 
 from django.conf import settings
 from django.http import FileResponse, Http404
@@ -17,6 +20,7 @@ from evalsite.studies.models import Study
 from .report import build_report
 from .sources import study_frames
 
+
 def study_report_dir(study):
     """Build the study's report if its data changed; return the folder, or None when nothing is answered."""
     ratings, preferences, label, synthetic = study_frames([study])
@@ -25,8 +29,15 @@ def study_report_dir(study):
         return None
     digest = hashlib.sha256(frame.to_csv(index=False).encode() + label.encode()).hexdigest()[:20]
     out = settings.VAR_DIR / "reports" / study.slug / digest
-    if not (out / "report_context.json").exists():
-        build_report(ratings, preferences, out, label=label, synthetic=synthetic, seed=study.seed)
+    if not out.exists():
+        # Built aside and renamed into place, so a concurrent request never sees half a report.
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial = Path(tempfile.mkdtemp(prefix=f".{digest}-", dir=out.parent))
+        build_report(ratings, preferences, partial, label=label, synthetic=synthetic, seed=study.seed)
+        try:
+            partial.rename(out)
+        except OSError:  # another request finished the same report first
+            shutil.rmtree(partial, ignore_errors=True)
     return out
 
 
