@@ -59,7 +59,9 @@ def child(args):
         def post_json(self, path, body, csrf):
             return self._timed("submit", super().post_json, path, body, csrf)
 
-    env = {"DATABASE_URL": database_url(connection.settings_dict), "DEBUG": "0", "VPL_ALLOW_INSECURE_KEY": "1"}
+    env = {"DATABASE_URL": database_url(connection.settings_dict), "DEBUG": "0", "VPL_ALLOW_INSECURE_KEY": "1",
+           # every simulated rater enters from loopback: lift the per-address entry limit above N
+           "VPL_ENTRY_RATE_PER_MINUTE": str(max(120, 2 * args.raters))}
     with running(env, workers=args.workers) as server:
         def one(i):
             rng = np.random.default_rng([args.seed, i])
