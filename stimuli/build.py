@@ -26,6 +26,7 @@ from django.utils.dateparse import parse_datetime
 
 from synthesis.corpus import open_corpus
 from synthesis.corpus.base import EMOTION_CODES
+from synthesis.evaluate.splits import SCHEME as SPLIT_SCHEME
 from synthesis.features.cache import file_digest
 from synthesis.parallel import run_tasks
 
@@ -100,10 +101,12 @@ def open_set(name, identity, render, only_missing):
     )
     if created:
         return stim_set
-    if stim_set.config.get("identity") != identity:
+    stored = stim_set.config.get("identity") or {}
+    if stored != identity:
+        differ = sorted(k for k in set(stored) | set(identity) if stored.get(k) != identity.get(k))
         raise BuildError(
-            f"stimulus set {name!r} was built from another design, corpus or seed "
-            f"({stim_set.config.get('identity')}); choose another --set name to build this one"
+            f"stimulus set {name!r} holds the videos of another plan (it differs in {', '.join(differ)}); "
+            "choose another --set name to build this one"
         )
     if stim_set.config.get("render") != render:
         if only_missing:
@@ -133,7 +136,7 @@ def model_specs(items, corpus, seed, options, models_dir):
     specs = {}
     for spec in sorted({item.model for item in items if item.model}):
         name, speaker, normalized = spec
-        tag = short_hash([fingerprint, name, speaker, normalized, seed, options])
+        tag = short_hash([fingerprint, SPLIT_SCHEME, name, speaker, normalized, seed, options])
         specs[spec] = models_dir / f"{speaker}-{name}{'-norm' if normalized else ''}-{tag}.npz"
     return specs
 
@@ -202,8 +205,11 @@ def build_stimulus_set(design="paper", *, corpus_root=None, set_name=None, seed=
         raise BuildError(f"--fps must be positive and --size even, got fps={fps} size={size}")
     options = {"n_iter": int(em_iterations)} if em_iterations else {}
     items, splits = plan(corpus, design, seed)
+    # The plan's hash too: a set whose videos would differ (another split scheme, a changed corpus)
+    # is refused rather than mixed with the rows it already has.
     identity = {"design": asdict(design), "corpus_id": corpus.metadata.get("corpus_id"),
-                "corpus_synthetic": bool(corpus.metadata.get("synthetic")), "seed": int(seed), "model_options": options}
+                "corpus_synthetic": bool(corpus.metadata.get("synthetic")), "seed": int(seed), "model_options": options,
+                "split_scheme": SPLIT_SCHEME, "plan": short_hash(sorted(item.key for item in items))}
     identity = json.loads(json.dumps(identity))  # tuples as lists, exactly as the JSON field gives them back
     render = {"fps": int(fps), "size": [int(size[0]), int(size[1])]}
     where = paths(set_name)
