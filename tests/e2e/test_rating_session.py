@@ -36,6 +36,7 @@ def test_rating_session_with_break_and_resume(page, live_server, e2e_set, shoot)
     assert slider_looks(page, 1.0) == slider_looks(page, 4.0)  # no thumb, no fill: no cue to the value
     page.wait_for_function("document.querySelector('video').readyState >= 1")
     page.evaluate("() => { document.querySelector('video').currentTime = 0.8; }")  # seek ahead
+    page.evaluate("() => document.dispatchEvent(new Event('visibilitychange'))")  # as a tab switch fires
     page.click("#play")
     wait_until_answerable(page, "#score")
     assert page.is_disabled("#submit")  # played, but the slider has not been touched
@@ -99,7 +100,7 @@ def test_rating_session_with_break_and_resume(page, live_server, e2e_set, shoot)
         types = [e["type"] for e in stored[tid].log]
         assert "play" in types and "ended" in types
     practice = Response.objects.get(trial__rater=rater, trial__session=0)
-    assert "seek_blocked" in [e["type"] for e in practice.log]
+    assert {"seek_blocked", "visibility"} <= {e["type"] for e in practice.log}
     assert Response.objects.filter(trial__rater=rater).count() == 8
     assert page.url.endswith(reverse("rater_home", args=[rater.token]))
 
