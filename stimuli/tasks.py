@@ -107,7 +107,7 @@ def synthesized_motion(source, streams, job):
 
 
 def probe(path):
-    """(duration in seconds) of a finished video, refusing one whose metadata could unblind a rater."""
+    """The duration (seconds) of a finished video; refuses one whose metadata could unblind a rater."""
     import ffmpeg
 
     info = ffmpeg.probe(str(path))

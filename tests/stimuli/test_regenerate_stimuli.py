@@ -149,10 +149,14 @@ def test_design_is_complete_and_mismatched_rows_name_the_other_speaker(story):
     assert all(r.duration > 0.5 and r.seed == 5 for r in rows)
 
 
-def probe_text(path):
+def probe(path):
     out = subprocess.run(["ffprobe", "-v", "error", "-show_format", "-show_streams", "-of", "json", str(path)],
                          check=True, capture_output=True, text=True).stdout
-    info = json.loads(out)
+    return json.loads(out)
+
+
+def probe_text(path):
+    info = probe(path)
     tags = [info["format"].get("tags", {})] + [s.get("tags", {}) for s in info["streams"]]
     return " ".join(f"{k}={v}" for t in tags for k, v in t.items()).lower() + " " + info["format"]["filename"].lower()
 
@@ -178,6 +182,7 @@ def test_manifest_and_fap_files_stay_out_of_the_served_folder(story):
         entry = by_id[row.id]
         assert (entry["condition"], entry["sha256"], entry["training_speaker"]) == (
             row.condition, row.checksum, row.training_speaker)
-        fap = build.media / "fap" / SET / f"{row.id}.fap"
-        assert fap.read_text().split()[0] == "2.1"
+        version, name, fps, frames = (build.media / "fap" / SET / f"{row.id}.fap").read_text().split()[:4]
+        [video] = [s for s in probe(build.videos / row.file_name)["streams"] if s["codec_type"] == "video"]
+        assert (version, name, float(fps), int(frames)) == ("2.1", row.id, 10.0, int(video["nb_frames"]))
     assert {m["sha256"] for m in manifest["models"]} == {r.model_checksum for r in rows.values() if r.model_checksum}
