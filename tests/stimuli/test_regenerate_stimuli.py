@@ -186,3 +186,18 @@ def test_manifest_and_fap_files_stay_out_of_the_served_folder(story):
         [video] = [s for s in probe(build.videos / row.file_name)["streams"] if s["codec_type"] == "video"]
         assert (version, name, float(fps), int(frames)) == ("2.1", row.id, 10.0, int(video["nb_frames"]))
     assert {m["sha256"] for m in manifest["models"]} == {r.model_checksum for r in rows.values() if r.model_checksum}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--corpus", "/nonexistent/corpus"], "/nonexistent/corpus: corpus folder does not exist"),
+    (["--size", "641x480"], "--size even"),
+    (["--size", "big"], "--size must look like 640x480"),
+    (["--conditions", "original,shaky"], "unknown conditions ['shaky']"),
+    (["--speakers", "3"], "needs 3 speakers of gender F; corpus has 1"),
+])
+def test_bad_arguments_get_a_clear_error(tiny_corpus, args, message):
+    from django.core.management import CommandError, call_command
+
+    with pytest.raises(CommandError) as error:
+        call_command("regenerate_stimuli", "--design", "demo", "--corpus", str(tiny_corpus), *args)
+    assert message in str(error.value)

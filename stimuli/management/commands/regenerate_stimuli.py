@@ -4,6 +4,7 @@ from dataclasses import replace
 from django.core.management.base import BaseCommand, CommandError
 
 from stimuli.build import BuildError, build_stimulus_set
+from synthesis.corpus import CorpusFormatError
 from stimuli.design import CONDITIONS, DESIGNS, DesignError, get_design
 
 
@@ -58,7 +59,7 @@ class Command(BaseCommand):
                 size=opts["size"], jobs=opts["jobs"], dask=opts["dask"], only_missing=opts["only_missing"],
                 em_iterations=opts["em_iterations"],
             )
-        except (BuildError, DesignError) as error:
+        except (BuildError, DesignError, CorpusFormatError) as error:
             raise CommandError(str(error)) from None
         self.stdout.write(
             f"stimulus set {result.stimulus_set.name}: {result.total} videos ({result.rendered} rendered, "
