@@ -90,7 +90,7 @@ def story(tiny_corpus, tmp_path_factory, django_db_setup, django_db_blocker):
             f.write(b"\0")
         (build.videos / deleted.file_name).unlink()
         seen["damaged"] = {damaged.key, deleted.key}
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
             seen["repair_out"] = build.run("--only-missing", "--dask", cluster.scheduler_address)
         seen["repaired"] = build.rows()
         seen["conflict_out"] = build.run("--only-missing", "--seed", "6", ok=False)
@@ -107,7 +107,7 @@ def assert_intact(build, rows):
     assert not list(build.videos.glob(".*partial*"))
 
 
-def test_killed_build_resumes_without_redoing_finished_videos(story):
+def check_killed_build_resumes_without_redoing_finished_videos(story):
     at_kill, resumed = story["at_kill"], story["resumed"]
     assert 1 <= len(at_kill) < TOTAL, "the kill must land mid-run"
     assert_intact(story["build"], resumed)
@@ -116,7 +116,7 @@ def test_killed_build_resumes_without_redoing_finished_videos(story):
     assert f"{TOTAL - len(at_kill)} rendered, {len(at_kill)} kept" in story["resume_out"]
 
 
-def test_only_missing_keeps_verified_videos_and_rerenders_damaged_ones_identically_on_dask(story):
+def check_only_missing_keeps_verified_videos_and_rerenders_damaged_ones_identically_on_dask(story):
     resumed, after_noop, repaired = story["resumed"], story["after_noop"], story["repaired"]
     assert "0 rendered" in story["noop_out"]
     assert {k: (r.id, r.rendered) for k, r in after_noop.items()} == {k: (r.id, r.rendered) for k, r in resumed.items()}
@@ -129,12 +129,12 @@ def test_only_missing_keeps_verified_videos_and_rerenders_damaged_ones_identical
     assert {k: r.checksum for k, r in repaired.items()} == {k: r.checksum for k, r in resumed.items()}
 
 
-def test_another_seed_under_the_same_set_name_is_refused(story):
+def check_another_seed_under_the_same_set_name_is_refused(story):
     assert "choose another --set name" in story["conflict_out"]
     assert len(story["repaired"]) == TOTAL
 
 
-def test_design_is_complete_and_mismatched_rows_name_the_other_speaker(story):
+def check_design_is_complete_and_mismatched_rows_name_the_other_speaker(story):
     rows = list(story["repaired"].values())
     speakers = sorted({r.speaker for r in rows})
     assert len(speakers) == 2
@@ -161,7 +161,7 @@ def probe_text(path):
     return " ".join(f"{k}={v}" for t in tags for k, v in t.items()).lower() + " " + info["format"]["filename"].lower()
 
 
-def test_no_file_name_or_media_metadata_names_a_condition(story):
+def check_no_file_name_or_media_metadata_names_a_condition(story):
     build, rows = story["build"], story["repaired"]
     served = sorted(p.name for p in build.videos.iterdir())
     assert served == sorted(r.file_name for r in rows.values())
@@ -171,7 +171,7 @@ def test_no_file_name_or_media_metadata_names_a_condition(story):
         assert "jdbn" not in text and "separate" not in text
 
 
-def test_manifest_and_fap_files_stay_out_of_the_served_folder(story):
+def check_manifest_and_fap_files_stay_out_of_the_served_folder(story):
     build, rows = story["build"], story["repaired"]
     manifest = json.loads((build.media / "manifests" / f"{SET}.json").read_text())
     assert not (build.videos / "manifests").exists()
@@ -186,6 +186,19 @@ def test_manifest_and_fap_files_stay_out_of_the_served_folder(story):
         [video] = [s for s in probe(build.videos / row.file_name)["streams"] if s["codec_type"] == "video"]
         assert (version, name, float(fps), int(frames)) == ("2.1", row.id, 10.0, int(video["nb_frames"]))
     assert {m["sha256"] for m in manifest["models"]} == {r.model_checksum for r in rows.values() if r.model_checksum}
+
+
+def test_a_killed_build_resumes_and_stays_complete_repairable_and_blind(story):
+    """One build story checked step by step: a single test, so parallel workers never build it twice."""
+    for check in (
+        check_killed_build_resumes_without_redoing_finished_videos,
+        check_only_missing_keeps_verified_videos_and_rerenders_damaged_ones_identically_on_dask,
+        check_another_seed_under_the_same_set_name_is_refused,
+        check_design_is_complete_and_mismatched_rows_name_the_other_speaker,
+        check_no_file_name_or_media_metadata_names_a_condition,
+        check_manifest_and_fap_files_stay_out_of_the_served_folder,
+    ):
+        check(story)
 
 
 @pytest.mark.parametrize("args, message", [
