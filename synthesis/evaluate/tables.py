@@ -133,7 +133,9 @@ def _write_metric_table(run, corpus, name, title, split, results, paper_table, p
     payload = {"experiment": name, "corpus": info, "settings": run.settings(), "split": split,
                "results": {m: {k: v for k, v in s.items() if k != "rows"} for m, s in summaries.items()},
                "paper": paper_table}
-    utterance_rows = [{"model": m, **row} for m in models for row in summaries[m]["rows"]]
+    label = {"corpus_id": info["corpus_id"], "synthetic": info["synthetic"]}
+    utterance_rows = [{"model": m, **{k: round(v, 6) if isinstance(v, float) else v for k, v in row.items()}, **label}
+                      for m in models for row in summaries[m]["rows"]]
     return write_outputs(run.out_dir, name, csv_rows, payload, lines, utterance_rows)
 
 

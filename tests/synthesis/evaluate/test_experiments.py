@@ -33,6 +33,8 @@ def test_table1_labelled_split_and_deterministic(tiny_corpus, feature_cache, tmp
     payload = json.loads((run.out_dir / "table1.json").read_text())
     assert payload["corpus"]["synthetic"] is True and payload["corpus"]["corpus_id"] == corpus_id
     assert payload["results"]["separate"]["n_parameters"] == 1042
+    utterances = (run.out_dir / "table1_utterances.csv").read_text().splitlines()
+    assert utterances[1].endswith(f",{corpus_id},True")
     # every speaker's test split is scored, and only it
     for speaker in corpus.speakers():
         _, test = train_test_split(corpus.utterances(speaker=speaker), run.seed, speaker)
