@@ -18,6 +18,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from synthesis.evaluate.metrics import original_metrics, synthesis_metrics
+from synthesis.evaluate.splits import SCHEME as SPLIT_SCHEME
 from synthesis.evaluate.splits import train_test_split
 from synthesis.streams import N_FAPS, Streams
 
@@ -59,6 +60,7 @@ def make_config(corpus, model, train_speaker, test_speakers, seed, states=None, 
         "train_speaker": train_speaker,
         "test_speakers": list(test_speakers),
         "seed": int(seed),
+        "split_scheme": SPLIT_SCHEME,
         "normalize": bool(normalize),
         "smooth": bool(smooth),
         "model_options": dict(model_options or {}),
