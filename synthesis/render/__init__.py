@@ -10,6 +10,6 @@ pyrender import), ``video`` (ffmpeg), ``fapfile`` (.fap text files), ``render`` 
 ``cli`` (``python -m synthesis render video|fap|screenshots``).
 """
 from .fapfile import read_fap_file, write_fap_file
-from .render import render_frames, render_video, resample_faps
+from .render import parse_size, render_frames, render_video, resample_faps
 
-__all__ = ["render_video", "render_frames", "resample_faps", "write_fap_file", "read_fap_file"]
+__all__ = ["render_video", "render_frames", "resample_faps", "parse_size", "write_fap_file", "read_fap_file"]

@@ -10,14 +10,6 @@ SCREENSHOTS = {  # name -> FAP values (number: value) of the pose
 }
 
 
-def _size(text):
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise ValueError(f"size must look like 640x480, got {text!r}") from None
-    return width, height
-
-
 def load_faps(path, fps=None):
     """(faps (T, 68), mask (T, 68), fps) from a .npy (T, 68), a .npz (faps, optional mask and fps) or a .fap."""
     from .fapfile import read_fap_file
@@ -44,10 +36,10 @@ def load_faps(path, fps=None):
 
 
 def _video(args):
-    from . import render_video
+    from . import parse_size, render_video
 
     faps, _, fps = load_faps(args.faps, args.fps)
-    info = render_video(faps, fps, args.wav, args.out, size=_size(args.size), video_fps=args.video_fps)
+    info = render_video(faps, fps, args.wav, args.out, size=parse_size(args.size), video_fps=args.video_fps)
     print(f"{args.out}: {info['frames']} frames at {info['fps']} fps, {info['duration']:.2f} s")
 
 
@@ -62,7 +54,7 @@ def _fap(args):
 def _screenshots(args):
     from PIL import Image
 
-    from .render import render_frames
+    from .render import parse_size, render_frames
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -70,7 +62,7 @@ def _screenshots(args):
     for row, values in zip(poses, SCREENSHOTS.values()):
         for number, value in values.items():
             row[number - 1] = value
-    for name, frame in zip(SCREENSHOTS, render_frames(poses, _size(args.size))):
+    for name, frame in zip(SCREENSHOTS, render_frames(poses, parse_size(args.size))):
         Image.fromarray(frame).save(out / f"{name}.png", optimize=True)
         print(out / f"{name}.png")
 

@@ -23,6 +23,15 @@ def _pipeline():
     return deformer, Shader(head.faces, head.colour, head.material)
 
 
+def parse_size(text, name="size"):
+    """"640x480" -> (640, 480), for command lines; a ValueError names ``name`` and the expected form."""
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"{name} must look like 640x480, got {text!r}") from None
+    return width, height
+
+
 def resample_faps(faps, fps, video_fps, n_frames):
     """(n_frames, 68): ``faps`` (T, 68) sampled at ``fps``, linearly interpolated at the video frame times.
 

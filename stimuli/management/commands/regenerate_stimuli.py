@@ -5,15 +5,15 @@ from django.core.management.base import BaseCommand, CommandError
 
 from stimuli.build import BuildError, build_stimulus_set
 from synthesis.corpus import CorpusFormatError
+from synthesis.render import parse_size
 from stimuli.design import CONDITIONS, DESIGNS, DesignError, get_design
 
 
 def size_arg(text):
     try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise CommandError(f"--size must look like 640x480, got {text!r}") from None
-    return width, height
+        return parse_size(text, "--size")
+    except ValueError as error:
+        raise CommandError(str(error)) from None
 
 
 def list_arg(text):
