@@ -46,9 +46,17 @@ class Source:
         self.cache_dir = cache_dir
 
     def streams(self, utts):
+        """Streams of a training or normalisation list; utterances without features (long marker gaps,
+        no voiced frame) are left out and counted in one warning, as the experiments do."""
+        from synthesis.features import load_usable_streams
+
+        return [streams for _, streams in load_usable_streams(self.corpus, utts, cache_dir=self.cache_dir)]
+
+    def one(self, utt):
+        """Streams of the utterance a stimulus shows: one without features is an error naming it."""
         from synthesis.features import load_streams
 
-        return [load_streams(self.corpus, u, cache_dir=self.cache_dir) for u in utts]
+        return load_streams(self.corpus, utt, cache_dir=self.cache_dir)
 
     def split(self, speaker, seed):
         """(train, test) utterances of the speaker's seeded split."""
@@ -136,7 +144,7 @@ def render_stimulus(job):
     source = Source(job["corpus_root"], job["cache_dir"])
     utt = source.corpus.utterance(job["utterance"])
     with threadpool_limits(1):
-        [streams] = source.streams([utt])
+        streams = source.one(utt)
         faps = compose(job["condition"], streams.faps, synthesized_motion(source, streams, job))
     mask = streams.mask.copy()
     mask[:, np.r_[HEAD_COLUMNS, EYEBROW_COLUMNS]] = True  # composed even where "still" (zero)
