@@ -47,6 +47,10 @@ def child(args):
     latencies = {"page": [], "submit": []}
 
     class TimedDriver(HttpDriver):
+        def __init__(self, url, rng):
+            super().__init__(url)
+            self.rng = rng
+
         def _timed(self, kind, call, *a):
             t0 = time.perf_counter()
             out = call(*a)
@@ -57,6 +61,8 @@ def child(args):
             return self._timed("page", super().get, path)
 
         def post_json(self, path, body, csrf):
+            if args.think:  # watching the video and answering, before the submit
+                time.sleep(args.think * self.rng.uniform(0.5, 1.5))
             return self._timed("submit", super().post_json, path, body, csrf)
 
     env = {"DATABASE_URL": database_url(connection.settings_dict), "DEBUG": "0", "VPL_ALLOW_INSECURE_KEY": "1",
@@ -65,7 +71,8 @@ def child(args):
     with running(env, workers=args.workers) as server:
         def one(i):
             rng = np.random.default_rng([args.seed, i])
-            return run_rater(TimedDriver(server.url), f"/s/{study.code}/", f"load-{i}", EffectModel(), rng, conditions)
+            driver = TimedDriver(server.url, np.random.default_rng([args.seed, i, 1]))
+            return run_rater(driver, f"/s/{study.code}/", f"load-{i}", EffectModel(), rng, conditions)
 
         t0 = time.perf_counter()
         with ThreadPoolExecutor(args.raters) as pool:
@@ -76,7 +83,7 @@ def child(args):
     stored = list(Response.objects.filter(trial__rater__study=study).values_list("trial_id", "key"))
     stored_keys = {t: str(k) for t, k in stored}
     result = {
-        "db": connection.vendor, "raters": args.raters, "workers": args.workers, "study": args.study,
+        "db": connection.vendor, "raters": args.raters, "think_s": args.think, "workers": args.workers, "study": args.study,
         "finished": sum(r.state == "done" for r in runs), "errors": sum(len(r.errors) for r in runs),
         "requests": sum(map(len, latencies.values())), "wall_s": wall,
         "answers_sent": len(sent), "answers_stored": len(stored),
@@ -102,7 +109,7 @@ def run_one(db, args):
                 subprocess.run(["psql", "-h", "127.0.0.1", "-U", "postgres", "-qc", sql], env=env, check=True)
             env["DATABASE_URL"] = f"postgres://postgres@127.0.0.1:5432/{name}"
         cmd = [sys.executable, __file__, "--child", "--raters", str(args.raters), "--workers", str(args.workers),
-               "--study", args.study, "--seed", str(args.seed)]
+               "--study", args.study, "--seed", str(args.seed), "--think", str(args.think)]
         out = subprocess.run(cmd, env=env, capture_output=True, text=True)
         if db != "sqlite":
             subprocess.run(["psql", "-h", "127.0.0.1", "-U", "postgres", "-qc", f"DROP DATABASE IF EXISTS {name}"], env=env)
@@ -119,11 +126,14 @@ def main():
     parser.add_argument("--db", default="sqlite,postgres")
     parser.add_argument("--study", choices=["rating", "preference"], default="preference")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--think", type=float, default=0.0,
+                        help="mean seconds a rater spends on a trial before submitting (0: closed loop, no pause)")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         return child(args)
-    print(f"{args.raters} raters, full {args.study} sessions, gunicorn {args.workers} workers x 4 threads, loopback")
+    pace = f"think time {args.think:g} s per trial" if args.think else "no think time (closed loop: each rater sends as fast as the server answers)"
+    print(f"{args.raters} raters, full {args.study} sessions, {pace}, gunicorn {args.workers} workers x 4 threads, loopback")
     print(f"baseline: the issue's target p95 submit < {TARGET_P95_SUBMIT_MS:.0f} ms at 200 raters on PostgreSQL")
     header = f"{'db':<10}{'req/s':>8}{'page p50':>10}{'p95':>8}{'p99':>8}{'submit p50':>12}{'p95':>8}{'p99':>8}{'p95/target':>12}  exactly-once"
     print(header)
