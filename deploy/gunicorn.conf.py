@@ -9,7 +9,8 @@ threads = int(os.environ.get("GUNICORN_THREADS", 4))
 worker_class = "gthread"
 timeout = int(os.environ.get("GUNICORN_TIMEOUT", 60))
 graceful_timeout = 20
-keepalive = 5
+# Raters pause seconds between requests (watching a video); keep their connection open across that.
+keepalive = int(os.environ.get("GUNICORN_KEEPALIVE", 20))
 max_requests = int(os.environ.get("GUNICORN_MAX_REQUESTS", 2000))
 max_requests_jitter = 200
 accesslog = os.environ.get("GUNICORN_ACCESSLOG", "-") or None  # empty: no access log

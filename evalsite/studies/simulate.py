@@ -6,6 +6,7 @@ The simulator reads stimulus conditions from the database, never from the pages 
 """
 import json
 import re
+import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -103,10 +104,20 @@ class HttpDriver:
         r = self.session.post(self.base + path, data=data, headers=self._headers(), timeout=self.timeout)
         return r.status_code, r.text
 
-    def post_json(self, path, body, csrf):
+    def post_json(self, path, body, csrf, attempts=5):
+        """Send an answer; on a dropped connection send the same body (same idempotency key) again, as
+        the trial page's script does, so the server stores it once."""
+        import requests
+
         headers = {**self._headers(), "X-CSRFToken": csrf}
-        r = self.session.post(self.base + path, json=body, headers=headers, timeout=self.timeout)
-        return r.status_code, r.text
+        for attempt in range(attempts):
+            try:
+                r = self.session.post(self.base + path, json=body, headers=headers, timeout=self.timeout)
+                return r.status_code, r.text
+            except requests.ConnectionError:
+                if attempt == attempts - 1:
+                    raise
+                time.sleep(0.2 * 2 ** attempt)
 
 
 @dataclass
