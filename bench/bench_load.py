@@ -27,7 +27,6 @@ def child(args):
     """Runs with DATABASE_URL set: migrate, register a paper-sized set, serve, load, verify."""
     import django
 
-    sys.path.insert(0, str(ROOT))
     os.environ.setdefault("DJANGO_SETTINGS_MODULE", "evalsite.settings")
     django.setup()
     from django.core.management import call_command

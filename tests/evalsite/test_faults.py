@@ -9,6 +9,7 @@ import sqlite3
 import threading
 import time
 import uuid
+from html import unescape
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from django.db import connection
 
 from deploy.process import database_url, running
 from evalsite.studies.models import Rater, Response
-from evalsite.studies.simulate import CSRF_INPUT, TRIAL_DATA, EffectModel, HttpDriver, run_rater
+from evalsite.studies.simulate import ACTION, CSRF_INPUT, TRIAL_DATA, EffectModel, HttpDriver, run_rater
 from stimuli.models import Stimulus
 from tests.studies.factories import make_stimulus_set, make_study
 
@@ -49,7 +50,7 @@ def first_trial(server, study, pid):
     driver = HttpDriver(server.url)
     status, page = driver.get(f"/s/{study.code}/?PROLIFIC_PID={pid}")
     while not TRIAL_DATA.search(page):
-        action = page.split('<form method="post" action="', 1)[1].split('"', 1)[0]
+        action = unescape(ACTION.search(page).group(1))
         status, page = driver.post_form(action, {"csrfmiddlewaretoken": CSRF_INPUT.search(page).group(1), "agree": "yes"})
         assert status == 200, page[:300]
     return driver, CSRF_INPUT.search(page).group(1), json.loads(TRIAL_DATA.search(page).group(1))
