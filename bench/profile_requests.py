@@ -29,6 +29,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--raters", type=int, default=4)
     parser.add_argument("--top", type=int, default=12)
+    parser.add_argument("--sort", choices=("tottime", "cumulative"), default="tottime",
+                        help="order the profile's lines by own time (default) or by time including callees")
     args = parser.parse_args()
     var = tempfile.mkdtemp(prefix="vpl-profile-")
     os.environ.setdefault("VPL_VAR", var)
@@ -118,10 +120,10 @@ def main():
               f"statements (most common): {' '.join(common)}")
     for kind in KINDS:
         out = io.StringIO()
-        pstats.Stats(profiles[kind], stream=out).strip_dirs().sort_stats("tottime").print_stats(args.top)
+        pstats.Stats(profiles[kind], stream=out).strip_dirs().sort_stats(args.sort).print_stats(args.top)
         lines = [line for line in out.getvalue().splitlines() if line.strip()]
         start = next(i for i, line in enumerate(lines) if line.lstrip().startswith("ncalls"))
-        print(f"\n{kind}, top {args.top} by own time (profiler on):")
+        print(f"\n{kind}, top {args.top} by {'own time' if args.sort == 'tottime' else 'time with callees'} (profiler on):")
         print("\n".join(lines[start:start + args.top + 1]))
 
 

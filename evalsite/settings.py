@@ -135,7 +135,9 @@ DATABASES = {
     )
 }
 if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
-    # WAL lets readers proceed during a write; the busy timeout makes writers wait instead of failing.
+    # WAL lets readers proceed during a write; writers queue on a lock file (vpl.queued_sqlite3) and
+    # give up after the timeout with a retryable 503 instead of failing at once.
+    DATABASES["default"]["ENGINE"] = "vpl.queued_sqlite3"
     DATABASES["default"]["OPTIONS"] = {
         "timeout": float(os.environ.get("SQLITE_BUSY_TIMEOUT", 20)),
         "transaction_mode": "IMMEDIATE",
