@@ -8,7 +8,7 @@ from django.utils import timezone
 
 from .assignment import RaterTrials, study_config
 from .kinds import get_kind
-from .plain_reads import rater_with_study
+from .plain_sql import insert, rater_with_study, update
 from .models import BREAK, ENDED, REPEAT, TRIALS, Response
 from .questionnaires import finished_state
 
@@ -145,7 +145,7 @@ def submit(rater_token, trial_id, payload):
 
 
 def _submit(rater_token, trial_id, payload):
-    # Four statements: lock the rater, read its trial list (with the shown stimuli's durations, which
+    # Four statements (evalsite/studies/plain_sql.py): lock the rater, read its trial list (with the shown stimuli's durations, which
     # judge too-fast answers), insert the answer, update the rater. The lock covers the rater's row only
     # (rater_with_study's FOR UPDATE OF the rater): the study row it joins is shared by every rater of it.
     with transaction.atomic():
@@ -174,7 +174,7 @@ def _submit(rater_token, trial_id, payload):
             fields["too_fast"] = bool(problem)
         fields["log"] = _capped_log(rater, fields["log"])
         fields["attention_passed"] = _attention_verdict(trial, fields, config, kind)
-        response = Response.objects.create(trial=trial, **fields)
+        response = insert(Response(trial=trial, **fields))
         trials.mark_answered(position, response)
         _advance(rater, config, now, fields["playback_failed"], trials)
         return 201, response_json(response)
@@ -241,4 +241,4 @@ def _advance(rater, config, now, failed, trials):
             rater.state, rater.break_started_at = BREAK, now
         else:
             rater.state, rater.finished_at = finished_state(config, now)
-    rater.save(update_fields=["state", "last_seen", "break_started_at", "finished_at", "log_bytes"])
+    update(rater, ("state", "last_seen", "break_started_at", "finished_at", "log_bytes"))

@@ -22,7 +22,7 @@ from vpl.opaque_urls import reverse_opaque
 from .answers import AnswerError, playback_screened_out, submit
 from .assignment import RaterTrials, StudyFull, admit, study_config
 from .guards import limit_body
-from .plain_reads import rater_or_404
+from .plain_sql import rater_or_404
 from .kinds import get_kind
 from .models import (
     BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, POST_QUESTIONS, PRE_QUESTIONS, TRIALS, Invite, Rater, Study,

@@ -155,5 +155,5 @@ def test_a_submit_is_four_statements_and_locks_the_rater_row_only(client, rating
     kinds = [s.split()[0] for s in sql if not s.startswith(("SAVEPOINT", "RELEASE SAVEPOINT"))]
     assert kinds == ["SELECT", "SELECT", "INSERT", "UPDATE"]
     if connection.vendor == "postgresql":
-        # the lock names the rater table's alias only (evalsite/studies/plain_reads.py), not the study's
+        # the lock names the rater table's alias only (evalsite/studies/plain_sql.py), not the study's
         assert re.search(r'FROM "studies_rater" r INNER JOIN "studies_study" s ON .* FOR UPDATE OF r$', sql[1]), sql[1]
