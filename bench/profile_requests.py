@@ -62,6 +62,7 @@ def main():
     cpu = {kind: [] for kind in KINDS}
     statements = {kind: [] for kind in KINDS}
     profiles = {kind: cProfile.Profile() for kind in KINDS}
+    profiled = dict.fromkeys(KINDS, 0)
 
     class Driver(ClientDriver):
         """Times each request by kind; with ``profile`` on, runs it under that kind's profiler instead."""
@@ -69,6 +70,7 @@ def main():
 
         def _run(self, kind, call):
             if self.profile and kind in profiles:
+                profiled[kind] += 1
                 profiles[kind].enable()
                 try:
                     return call()
@@ -120,10 +122,13 @@ def main():
               f"statements (most common): {' '.join(common)}")
     for kind in KINDS:
         out = io.StringIO()
-        pstats.Stats(profiles[kind], stream=out).strip_dirs().sort_stats(args.sort).print_stats(args.top)
+        stats = pstats.Stats(profiles[kind], stream=out)
+        stats.strip_dirs().sort_stats(args.sort).print_stats(args.top)
         lines = [line for line in out.getvalue().splitlines() if line.strip()]
         start = next(i for i, line in enumerate(lines) if line.lstrip().startswith("ncalls"))
-        print(f"\n{kind}, top {args.top} by {'own time' if args.sort == 'tottime' else 'time with callees'} (profiler on):")
+        # function calls do not vary with the machine's load as CPU times do: a steadier yardstick
+        print(f"\n{kind}: {stats.total_calls / profiled[kind]:.0f} Python function calls per request")
+        print(f"{kind}, top {args.top} by {'own time' if args.sort == 'tottime' else 'time with callees'} (profiler on):")
         print("\n".join(lines[start:start + args.top + 1]))
 
 

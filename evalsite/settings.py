@@ -126,7 +126,16 @@ TEMPLATES = [
                 "django.contrib.messages.context_processors.messages",
             ]
         },
-    }
+    },
+    {
+        # The trial pages (the one page loaded for every answer), with Django's translation tags:
+        # evalsite/studies/jinja.py. page.html, the skeleton every page extends, is in the syntax both share.
+        "BACKEND": "django.template.backends.jinja2.Jinja2",
+        "NAME": "jinja2",
+        "DIRS": [BASE_DIR / "evalsite" / "templates"],
+        "APP_DIRS": True,
+        "OPTIONS": {"environment": "evalsite.studies.jinja.environment"},
+    },
 ]
 
 DATABASES = {

@@ -180,7 +180,7 @@ def rater_home(request, token):
         trials.mark_served(trial, now)
     kind = get_kind(rater.study.kind)
     context.update(_trial_context(rater, trials, position, trial, config, kind))
-    return render(request, kind.template, context)
+    return render(request, kind.template, context, using="jinja2")   # evalsite/studies/jinja.py
 
 
 def _break_left(rater, config):

@@ -259,7 +259,7 @@ class StudyKind:
 
     name: str = ""
     label: str = ""
-    template: str = ""  # the trial page, under templates/
+    template: str = ""  # the trial page: a Jinja2 template under <app>/jinja2/ (evalsite/studies/jinja.py)
     options: list[Option] = []  # the kind's own options, in study-file order
     export_columns: list[str] = []
     media_fields: list[str] = []  # the Trial foreign keys a trial of this kind fills, in page order

@@ -1,0 +1,95 @@
+"""The trial pages' Jinja2 environment (evalsite/studies/jinja.py): Django's translation tags as Django
+renders them, and messages that makemessages still finds."""
+import re
+from pathlib import Path
+
+import pytest
+from django.template import engines
+from django.template import Context, Template
+from django.utils import translation
+from django.utils.translation.template import templatize
+from jinja2 import TemplateSyntaxError, nodes
+
+from evalsite.studies.jinja import DjangoTranslationTags
+
+TRIAL_TEMPLATES = sorted((Path(__file__).resolve().parents[2] / "evalsite/studies/jinja2/studies").glob("*.html"))
+
+
+@pytest.fixture
+def env():
+    return engines["jinja2"].env
+
+
+def both(source, **context):
+    """(Django's rendering, ours) of one template source, in the active language."""
+    django = Template("{% load i18n %}" + source).render(Context(context))
+    return django, engines["jinja2"].env.from_string(source).render(**context)
+
+
+@pytest.mark.parametrize("source", [
+    '{% trans "Submit" %}',
+    "{% trans 'not set yet' context 'slider' %}",
+    '{% blocktrans trimmed with label=video.label %}Play {{ label }}{% endblocktrans %}',
+    '{% blocktrans trimmed with part=trial.session %}Part {{ part }} &middot; {{ answered }} of {{ total }} done'
+    '{% endblocktrans %}',
+    # several lines, trimmed into one message as Django trims it
+    '{% blocktrans trimmed %}\n  Attention check: on this page,\n   please choose video <b>A</b>.\n{% endblocktrans %}',
+    '{% blocktrans %}100% of {{ total }}{% endblocktrans %}',   # a literal % is %% in the message
+    '{% blocktrans trimmed with label=evil %}Video {{ label }}{% endblocktrans %}',
+])
+@pytest.mark.parametrize("language", ["en", "de"])
+def test_the_tags_render_as_djangos_do(source, language):
+    context = {"video": {"label": "B"}, "trial": {"session": 2}, "answered": 7, "total": 40,
+               "evil": '<script>alert("x")</script>'}
+    with translation.override(language):
+        django, ours = both(source, **context)
+    # markupsafe writes " as &#34; where Django writes &quot;: the same character to a browser
+    assert ours.replace("&#34;", "&quot;").replace("&#39;", "&#x27;") == django
+    assert "<script>" not in ours   # values are escaped, the translator's markup is not
+
+
+def test_german_is_german():
+    with translation.override("de"):
+        _, ours = both('{% trans "Submit" %}|{% blocktrans trimmed with label=x %}Play {{ label }}{% endblocktrans %}',
+                       x="A")
+    assert ours == "Absenden|A abspielen"   # locale/de's entries for these two messages
+
+
+@pytest.mark.parametrize("source, problem", [
+    ("{% blocktrans count n=3 %}x{% endblocktrans %}", "unsupported option 'count'"),
+    ("{% blocktrans %}{% if x %}y{% endif %}{% endblocktrans %}", "only text and {{ name }}"),
+    ("{% blocktrans %}{{ a.b }}{% endblocktrans %}", "expected token 'end of print statement'"),
+])
+def test_forms_django_would_render_differently_are_refused(env, source, problem):
+    with pytest.raises(TemplateSyntaxError, match=re.escape(problem)):
+        env.from_string(source)
+
+
+def looked_up(env, path):
+    """The (context, message) pairs the compiled template looks up."""
+    found = set()
+    for call in env.parse(path.read_text()).find_all(nodes.Call):
+        if isinstance(call.node, nodes.ExtensionAttribute) and call.node.identifier.endswith("DjangoTranslationTags"):
+            message = call.args[0].value
+            context = call.args[-1].value
+            found.add((context, message))
+    return found
+
+
+def extracted(path):
+    """The (context, message) pairs Django's makemessages takes from the file (its templatize step)."""
+    code = templatize(path.read_text())
+    pairs = {(None, m) for m in re.findall(r"(?<!p)gettext\(u'((?:[^'\\]|\\.)*)'\)", code)}
+    pairs |= set(re.findall(r"pgettext\(u'((?:[^'\\]|\\.)*)', u'((?:[^'\\]|\\.)*)'\)", code))
+    return {(c, m.replace("\\'", "'")) for c, m in pairs}
+
+
+@pytest.mark.parametrize("path", TRIAL_TEMPLATES, ids=lambda p: p.name)
+def test_makemessages_finds_every_message_the_trial_pages_look_up(env, path):
+    ours = looked_up(env, path)
+    assert ours == extracted(path)
+    assert ours or path.name == "_trial_foot_scripts.html"
+
+
+def test_the_extension_is_the_environments():
+    assert any(isinstance(ext, DjangoTranslationTags) for ext in engines["jinja2"].env.extensions.values())
