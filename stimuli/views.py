@@ -5,11 +5,15 @@ Last-Modified (a render or import time would say which file was made first), an 
 file's own sha256, and the id the rater already has. Every stimulus of one item has the same size
 (stimuli.register.pad_item), so two files of a trial differ in nothing but id and ETag.
 """
+import functools
 import re
 
 from django.conf import settings
+from django.db import connection
 from django.http import Http404, HttpResponse, StreamingHttpResponse
 from django.views.decorators.http import require_http_methods
+
+from vpl.model_rows import ModelColumns
 
 from .media import mime_type
 from .models import Stimulus, StimulusAlert
@@ -18,6 +22,22 @@ from .models import Stimulus, StimulusAlert
 # digits raises ValueError; such a header does not match and the whole file is served (RFC 9110).
 RANGE_RE = re.compile(r"bytes=(\d{0,18})-(\d{0,18})")
 CHUNK = 64 * 1024
+
+
+@functools.cache
+def _stimulus_read() -> tuple[ModelColumns, str]:
+    columns = ModelColumns(Stimulus, "s")
+    return columns, f"SELECT {columns.sql} FROM {columns.table} WHERE {columns.column('id')} = %s"
+
+
+def stimulus_by_id(stimulus_id: str) -> Stimulus | None:
+    """The stimulus, read in plain SQL (every media request asks: the ORM's compiling cost more than the
+    read, vpl/model_rows.py)."""
+    columns, sql = _stimulus_read()
+    with connection.cursor() as cursor:
+        cursor.execute(sql, [stimulus_id])
+        row = cursor.fetchone()
+    return None if row is None else columns.build(row)
 
 
 def media_path(stimulus):
@@ -66,7 +86,7 @@ def file_chunks(path, start, stop):
 
 @require_http_methods(["GET", "HEAD"])
 def stimulus_media(request, stimulus_id, ext=None):
-    stimulus = Stimulus.objects.filter(pk=stimulus_id).first()
+    stimulus = stimulus_by_id(stimulus_id)
     if stimulus is None or (ext is not None and stimulus.file_name.rpartition(".")[2] != ext):
         raise Http404("no such stimulus")
     path = media_path(stimulus)

@@ -6,9 +6,11 @@ import uuid
 from django.db import IntegrityError, transaction
 from django.utils import timezone
 
+from vpl.model_rows import insert, update
+
 from .assignment import RaterTrials, study_config
 from .kinds import get_kind
-from .plain_sql import insert, rater_with_study, update
+from .plain_sql import rater_with_study
 from .models import BREAK, ENDED, REPEAT, TRIALS, Response
 from .questionnaires import finished_state
 

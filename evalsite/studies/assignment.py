@@ -11,7 +11,7 @@ from stimuli.models import Stimulus
 
 from .kinds import get_kind, rater_seed
 from .models import DONE, ENDED, Rater, Response, Study, Trial
-from .plain_sql import ModelColumns
+from vpl.model_rows import ModelColumns
 from .studyfile import study_design_hash
 from .recruitment import note_platform_ids
 
