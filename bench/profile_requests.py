@@ -4,8 +4,8 @@ Simulated raters (evalsite.studies.simulate, Django's test client with CSRF enfo
 of a SYNTHETIC paper-sized preference study; every request runs the whole middleware stack. Prints per
 request kind the median thread CPU time (profiler off), the statements each ran, and the profile's top
 lines (profiler on, in a second pass). The database is a fresh SQLite file under a temporary VPL_VAR, or
-the PostgreSQL database DATABASE_URL names (created if the server has none of that name, then migrated and
-filled: use a scratch database). Also printed: Python function calls per request, which vary less with the
+the PostgreSQL database DATABASE_URL names, which is dropped and created afresh (name a scratch database),
+then migrated and filled. Also printed: Python function calls per request, which vary less with the
 machine's load than CPU time does.
 
     PYTHONPATH=. .venv/bin/python bench/profile_requests.py [--raters 4] [--top 12] [--sort cumulative]
@@ -27,8 +27,8 @@ from pathlib import Path
 KINDS = ("page", "submit", "media")
 
 
-def ensure_postgres_database(url):
-    """Create the PostgreSQL database the URL names if the server has none of that name (a fresh server)."""
+def fresh_postgres_database(url):
+    """Drop and create the PostgreSQL database the URL names, so every run starts from the same empty state."""
     if not url.startswith(("postgres://", "postgresql://")):
         return
     import dj_database_url
@@ -37,8 +37,8 @@ def ensure_postgres_database(url):
     s = dj_database_url.parse(url)
     with psycopg.connect(host=s["HOST"] or "127.0.0.1", port=s["PORT"] or 5432, user=s["USER"] or None,
                          password=s["PASSWORD"] or None, dbname="postgres", autocommit=True) as admin:
-        if admin.execute("SELECT 1 FROM pg_database WHERE datname = %s", [s["NAME"]]).fetchone() is None:
-            admin.execute(f'CREATE DATABASE "{s["NAME"]}"')
+        admin.execute(f'DROP DATABASE IF EXISTS "{s["NAME"]}"')
+        admin.execute(f'CREATE DATABASE "{s["NAME"]}"')
 
 
 def main():
@@ -53,7 +53,7 @@ def main():
     os.environ.setdefault("DATABASE_URL", f"sqlite:///{var}/profile.sqlite3")
     os.environ.setdefault("DJANGO_SETTINGS_MODULE", "evalsite.settings")
     os.environ.setdefault("VPL_ALLOW_INSECURE_KEY", "1")
-    ensure_postgres_database(os.environ["DATABASE_URL"])
+    fresh_postgres_database(os.environ["DATABASE_URL"])
     import django
 
     django.setup()
