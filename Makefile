@@ -41,5 +41,5 @@ test-sqlite:
 test-postgres:
 	bash scripts/ensure-postgres
 	DATABASE_URL=$${DATABASE_URL:-postgres://postgres@127.0.0.1:5432/vpl} \
-	  $(PY) -m pytest -n 2 --dist loadfile --timeout 900 -m "not e2e" tests/stimuli tests/studies tests/analysis tests/evalsite tests/live \
+	  $(PY) -m pytest -n 2 --dist loadfile --timeout 900 -m "not e2e" tests/stimuli tests/studies tests/analysis tests/evalsite tests/live tests/vpl \
 	  || [ $$? -eq 5 ]  # 5: no test collected, while an app has none yet
