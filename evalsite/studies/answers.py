@@ -147,12 +147,13 @@ def submit(rater_token, trial_id, payload):
 
 
 def _submit(rater_token, trial_id, payload):
-    # Four statements (evalsite/studies/plain_sql.py): lock the rater, read its trial list (with the shown stimuli's durations, which
-    # judge too-fast answers), insert the answer, update the rater. The lock covers the rater's row only
-    # (rater_with_study's FOR UPDATE OF the rater): the study row it joins is shared by every rater of it.
+    # Four statements: lock the rater (evalsite/studies/plain_sql.py), read its trial list (with the answered
+    # trial's stimuli's durations, which judge too-fast answers), insert the answer, update the rater
+    # (vpl/model_rows.py). The lock covers the rater's row only (FOR UPDATE OF the rater): the study row it
+    # joins is shared by every rater of it.
     with transaction.atomic():
         rater = rater_with_study(rater_token, lock=True)
-        trials = RaterTrials(rater, durations=True) if rater else None
+        trials = RaterTrials(rater, answering=trial_id) if rater else None
         position = trials.position(trial_id) if trials else None
         if position is None:
             raise AnswerError(404, "no such trial for this rater")

@@ -173,8 +173,9 @@ MEDIA_COLUMNS = ("stimulus", "left", "right")   # the Trial foreign keys to the 
 def _trial_list_sql(durations):
     """(Trial's columns, SELECT <every Trial column> and the response's key, attention verdict and playback
     failure for one rater's trials, in order). Plain SQL: this read runs on every trial page and submit, and
-    building it through the ORM cost more than running it. ``durations``: with each shown stimulus's
-    duration too (a submit's too-fast check needs them, a page does not: three joins fewer)."""
+    building it through the ORM cost more than running it. ``durations``: with the shown stimuli's
+    durations on the row of the trial being answered (its id is the query's first three parameters), which
+    a submit's too-fast check needs: three subqueries that run for that row only, where joins ran for all."""
     quote = connection.ops.quote_name
     trial = ModelColumns(Trial, "t")
     r_col = {name: quote(Response._meta.get_field(name).column)
@@ -185,15 +186,14 @@ def _trial_list_sql(durations):
     stimuli = quote(Stimulus._meta.db_table)
     # and each shown stimulus's duration, for the too-fast check of a submit (RaterTrials.with_stimuli)
     shown = range(len(MEDIA_COLUMNS)) if durations else ()
-    duration_sql = "".join(f"m{k}.{s_col['duration']}, " for k in shown)
-    joins = "".join(f"LEFT OUTER JOIN {stimuli} m{k} ON m{k}.{s_col['id']} = {trial.column(MEDIA_COLUMNS[k])} "
-                    for k in shown)
+    duration_sql = "".join(
+        f"CASE WHEN {trial.column('id')} = %s THEN (SELECT m.{s_col['duration']} FROM {stimuli} m "
+        f"WHERE m.{s_col['id']} = {trial.column(MEDIA_COLUMNS[k])}) END, " for k in shown)
     return trial, (
         f"SELECT {trial.sql}, {duration_sql}s.{s_col['media_kind']}, "
         f"r.{r_col['key']}, r.{r_col['attention_passed']}, r.{r_col['playback_failed']} "
         f"FROM {trial.table} "
         f"LEFT OUTER JOIN {stimuli} s ON s.{s_col['id']} = COALESCE({trial.column('stimulus')}, {trial.column('left')}) "
-        f"{joins}"
         f"LEFT OUTER JOIN {quote(Response._meta.db_table)} r ON r.{r_col['trial']} = {trial.column('id')} "
         f"WHERE {trial.column('rater')} = %s ORDER BY {trial.column('index')}")
 
@@ -213,14 +213,16 @@ class RaterTrials:
     or a submit needs (the next trial, the one after it, progress, failed checks) without a query each.
     Trial objects are built only for the rows asked for."""
 
-    def __init__(self, rater, durations=False):
+    def __init__(self, rater, answering: int | None = None):
+        """``answering``: the id of the trial a submit answers; its row carries its stimuli's durations."""
         self.rater = rater
-        self._durations = durations
-        self._columns, sql = _trial_list_sql(durations)
+        self._answering = answering
+        self._columns, sql = _trial_list_sql(answering is not None)
         self._fields = self._columns.attnames
         self._session = self._fields.index("session")
+        shown = [answering] * len(MEDIA_COLUMNS) if answering is not None else []
         with connection.cursor() as cursor:
-            cursor.execute(sql, [rater.pk])
+            cursor.execute(sql, shown + [rater.pk])
             self._rows = [list(row) for row in cursor.fetchall()]
         self._by_id = {row[0]: i for i, row in enumerate(self._rows)}
 
@@ -236,9 +238,9 @@ class RaterTrials:
 
     def with_stimuli(self, i):
         """As get, with the trial's stimuli attached as their id and duration only (what the too-fast check
-        reads; any other field is fetched on first use). Needs the list read with ``durations``."""
-        if not self._durations:
-            raise ValueError("RaterTrials(rater, durations=True) reads the stimuli's durations")
+        reads; any other field is fetched on first use). Only for the trial the list was read ``answering``."""
+        if self._answering is None or self._rows[i][0] != self._answering:
+            raise ValueError("RaterTrials(rater, answering=<trial id>) reads that trial's stimuli's durations")
         trial = self.get(i)
         n = len(self._fields)
         for name, duration in zip(MEDIA_COLUMNS, self._rows[i][n:n + len(MEDIA_COLUMNS)]):

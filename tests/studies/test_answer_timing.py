@@ -1,6 +1,7 @@
 """Answers sooner than the video(s) last (evalsite.studies.answers.too_fast): flagged or refused."""
 from datetime import timedelta
 
+import pytest
 from django.urls import reverse
 from django.utils import timezone
 
@@ -138,3 +139,20 @@ def test_a_mushra_page_needs_every_rated_stimulus_heard(client, db):
     _age(trial, len(letters) * 0.95)
     assert post(heard).status_code == 201
     assert not Response.objects.get(trial=trial).too_fast
+
+
+def test_a_submits_trial_list_carries_the_durations_of_the_answered_trial_only(client, small_set):
+    from stimuli.models import Stimulus
+
+    from evalsite.studies.assignment import RaterTrials
+
+    study = make_study(small_set, kind="preference", practice=0, instructed_per_session=0, repeats=0)
+    rater, trial = _served(client, study)
+    Stimulus.objects.filter(pk=trial.left_id).update(duration=2.5)
+    Stimulus.objects.filter(pk=trial.right_id).update(duration=4.25)
+    trials = RaterTrials(rater, answering=trial.pk)
+    shown = trials.with_stimuli(trials.position(trial.pk))
+    assert (shown.stimulus, shown.left.duration, shown.right.duration) == (None, 2.5, 4.25)
+    other = Trial.objects.filter(rater=rater).exclude(pk=trial.pk).first()
+    with pytest.raises(ValueError, match="answering"):
+        trials.with_stimuli(trials.position(other.pk))
