@@ -49,33 +49,31 @@ class ModelColumns:
         return f"{connection.ops.quote_name(self.model._meta.db_table)} {self.alias}"
 
 
-def _returns_pk(model: type[Model]) -> bool:
-    return bool(getattr(model._meta.pk, "db_returning", False))   # an automatic primary key
-
-
-_INSERTS: dict[type[Model], tuple[list[Field], str]] = {}
+_INSERTS: dict[type[Model], tuple[list[Field], str, bool]] = {}
 _UPDATES: dict[tuple[type[Model], tuple[str, ...]], tuple[list[Field], str]] = {}
 
 
-def _insert_sql(model: type[Model]) -> tuple[list[Field], str]:
+def _insert_sql(model: type[Model]) -> tuple[list[Field], str, bool]:
+    """(the fields written, the INSERT, whether it returns the primary key: an automatic one)."""
     if model in _INSERTS:
         return _INSERTS[model]
     quote, pk = connection.ops.quote_name, model._meta.pk
-    fields = [f for f in model._meta.concrete_fields if not (_returns_pk(model) and f is pk)]
+    returning = bool(getattr(pk, "db_returning", False))
+    fields = [f for f in model._meta.concrete_fields if not (returning and f is pk)]
     sql = (f"INSERT INTO {quote(model._meta.db_table)} ({', '.join(quote(f.column) for f in fields)}) "
            f"VALUES ({', '.join(['%s'] * len(fields))})")
-    _INSERTS[model] = fields, sql + f" RETURNING {quote(pk.column)}" if _returns_pk(model) else sql
+    _INSERTS[model] = fields, sql + f" RETURNING {quote(pk.column)}" if returning else sql, returning
     return _INSERTS[model]
 
 
 def insert(instance: Model) -> Model:
     """INSERT a new instance, as ``save()`` would: every concrete field but an automatic primary key, which
     is then set from the database's RETURNING."""
-    fields, sql = _insert_sql(type(instance))
+    fields, sql, returning = _insert_sql(type(instance))
     values = [f.get_db_prep_save(f.pre_save(instance, True), connection) for f in fields]
     with connection.cursor() as cursor:
         cursor.execute(sql, values)
-        if _returns_pk(type(instance)):
+        if returning:
             instance.pk = cursor.fetchone()[0]
     instance._state.adding, instance._state.db = False, connection.alias
     return instance

@@ -10,8 +10,8 @@ from vpl.model_rows import insert, update
 
 from .assignment import RaterTrials, study_config
 from .kinds import get_kind
-from .plain_sql import rater_with_study
 from .models import BREAK, ENDED, REPEAT, TRIALS, Response
+from .plain_sql import rater_with_study
 from .questionnaires import finished_state
 
 MAX_LOG_EVENTS = 500

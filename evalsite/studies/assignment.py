@@ -8,10 +8,10 @@ from django.db.models import Count, Q
 from django.utils import timezone
 
 from stimuli.models import Stimulus
+from vpl.model_rows import ModelColumns
 
 from .kinds import get_kind, rater_seed
 from .models import DONE, ENDED, Rater, Response, Study, Trial
-from vpl.model_rows import ModelColumns
 from .studyfile import study_design_hash
 from .recruitment import note_platform_ids
 
@@ -213,7 +213,7 @@ class RaterTrials:
     or a submit needs (the next trial, the one after it, progress, failed checks) without a query each.
     Trial objects are built only for the rows asked for."""
 
-    def __init__(self, rater, answering: int | None = None):
+    def __init__(self, rater, answering: str | None = None):
         """``answering``: the id of the trial a submit answers; its row carries its stimuli's durations."""
         self.rater = rater
         self._answering = answering

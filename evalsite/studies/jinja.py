@@ -24,24 +24,11 @@ from markupsafe import Markup
 from .i18n import study_text, trial_script_texts
 
 
-def _translated(message: str, context: str | None) -> Markup:
-    return _catalog_text(get_language(), message, context)
-
-
 @functools.lru_cache(maxsize=4096)
 def _catalog_text(language: str, message: str, context: str | None) -> Markup:
     # The catalogs are read once per process (translation.activate never reloads them), so a text
     # looked up once per language stays right; a page shows about twenty.
     return Markup(pgettext(context, message) if context else gettext(message))
-
-
-def _block_translated(message: str, values: dict, context: str | None) -> Markup:
-    """``message`` translated, its %(name)s placeholders filled with the escaped values (Django's blocktrans;
-    a translation that does not fit its values falls back to the message, as there)."""
-    try:
-        return _translated(message, context) % values
-    except (KeyError, ValueError):
-        return Markup(message) % values
 
 
 class DjangoTranslationTags(Extension):
@@ -99,11 +86,16 @@ class DjangoTranslationTags(Extension):
                                 lineno=token.lineno)
         return nodes.Output([call], lineno=token.lineno)
 
-    def _trans(self, message, context):
-        return _translated(message, context)
+    def _trans(self, message: str, context: str | None) -> Markup:
+        return _catalog_text(get_language(), message, context)
 
-    def _blocktrans(self, message, values, context):
-        return _block_translated(message, values, context)
+    def _blocktrans(self, message: str, values: dict, context: str | None) -> Markup:
+        """``message`` translated, its %(name)s placeholders filled with the escaped values (Django's
+        blocktrans; a translation that does not fit its values falls back to the message, as there)."""
+        try:
+            return self._trans(message, context) % values
+        except (KeyError, ValueError):
+            return Markup(message) % values
 
 
 def stimulus_element(video: dict, media_kind: str) -> SafeString:

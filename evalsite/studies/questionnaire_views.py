@@ -7,8 +7,8 @@ from django.views.decorators.http import require_POST
 from .assignment import study_config
 from .guards import limit_body
 from .i18n import use_study_language
-from .plain_sql import rater_or_404
 from .models import DONE, ENDED, INSTRUCTIONS, POST_QUESTIONS, PRE_QUESTIONS, QuestionnaireAnswer, Rater
+from .plain_sql import rater_or_404
 from .questionnaires import answer_rows, build_form, items_for, screens_out
 
 

@@ -22,11 +22,11 @@ from vpl.opaque_urls import reverse_opaque
 from .answers import AnswerError, playback_screened_out, submit
 from .assignment import RaterTrials, StudyFull, admit, study_config
 from .guards import limit_body
-from .plain_sql import rater_or_404
 from .kinds import get_kind
 from .models import (
     BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, POST_QUESTIONS, PRE_QUESTIONS, TRIALS, Invite, Rater, Study,
 )
+from .plain_sql import rater_or_404
 from .questionnaire_views import questionnaire_page
 from .questionnaires import items_for
 from .ratelimit import allow_entry
@@ -138,7 +138,7 @@ def _trial_context(rater, trials, position, trial, config, kind):
     if isinstance(scale, dict) and {"min", "max", "step"} <= set(scale):  # a slider trial
         client["key_start"] = keyboard_start(rater, trial, scale)
     context = kind.trial_context(trial, config, urls)
-    # Audio stimuli get an <audio> player (studies/_media.html); one item's stimuli share one media kind.
+    # Audio stimuli get an <audio> player (stimulus_element, jinja.py); one item's stimuli share one media kind.
     context.setdefault("media_kind", trials.media_kind(position))
     return {
         "rater": rater, "trial": trial, "client": json.dumps(client), "prefetch": prefetch,

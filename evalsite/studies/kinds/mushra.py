@@ -14,8 +14,6 @@ with the trial (``Trial.stimuli``), so the export and a rebuild show exactly wha
 Post-screening (BS.1534-3 Sec. 4.1.2): a rater who rates the hidden reference below 90 on more than 15%
 of the items is excluded (evalsite/analysis/mushra.py); both thresholds are options (``screening``).
 """
-
-
 from .base import COMMON_OPTIONS, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, one_of
 from ._labels import text_list, text_or_map
 from .rating import stimulus_item

@@ -231,7 +231,6 @@
   };
   function send(payload) { return VPLAnswer.send(page, payload); }
 
-
   function submit(failed) {
     if (sending) return;
     if (sentPayload !== null) {  // resend the frozen answer after the retries gave up
