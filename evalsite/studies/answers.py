@@ -147,13 +147,13 @@ def submit(rater_token, trial_id, payload):
 
 
 def _submit(rater_token, trial_id, payload):
-    # Four statements: lock the rater (evalsite/studies/plain_sql.py), read its trial list (with the answered
-    # trial's stimuli's durations, which judge too-fast answers), insert the answer, update the rater
-    # (vpl/model_rows.py). The lock covers the rater's row only (FOR UPDATE OF the rater): the study row it
+    # Five statements: lock the rater (evalsite/studies/plain_sql.py), read its trial list, read the answered
+    # trial (with its stimuli's durations, which judge too-fast answers), insert the answer, update the
+    # rater (vpl/model_rows.py). The lock covers the rater's row only (FOR UPDATE OF the rater): the study row it
     # joins is shared by every rater of it.
     with transaction.atomic():
         rater = rater_with_study(rater_token, lock=True)
-        trials = RaterTrials(rater, answering=trial_id) if rater else None
+        trials = RaterTrials(rater) if rater else None
         position = trials.position(trial_id) if trials else None
         if position is None:
             raise AnswerError(404, "no such trial for this rater")

@@ -169,33 +169,48 @@ def progress(rater):
 MEDIA_COLUMNS = ("stimulus", "left", "right")   # the Trial foreign keys to the stimuli it shows
 
 
+ID, SESSION, KEY, PASSED, FAILED = range(5)   # a list row: the trial's id and session, its response's columns
+
+
 @functools.lru_cache(maxsize=None)
-def _trial_list_sql(durations):
-    """(Trial's columns, SELECT <every Trial column> and the response's key, attention verdict and playback
-    failure for one rater's trials, in order). Plain SQL: this read runs on every trial page and submit, and
-    building it through the ORM cost more than running it. ``durations``: with the shown stimuli's
-    durations on the row of the trial being answered (its id is the query's first three parameters), which
-    a submit's too-fast check needs: three subqueries that run for that row only, where joins ran for all."""
+def _trial_list_sql():
+    """SELECT the id and session of one rater's trials, in order, with their responses' key, attention
+    verdict and playback failure (NULL while unanswered). Plain SQL: this read runs on every trial page and
+    submit, and building it through the ORM cost more than running it. The list carries no more columns:
+    each one costs on every row (on SQLite 75 rows of every Trial column took 0.21 ms, these five 0.07)."""
     quote = connection.ops.quote_name
-    trial = ModelColumns(Trial, "t")
+    trial = _trial_columns()
     r_col = {name: quote(Response._meta.get_field(name).column)
              for name in ("trial", "key", "attention_passed", "playback_failed")}
-    # The trial's media kind (audio or video) rides along: one item's stimuli share it, so the first
-    # stimulus a trial shows tells which player the page needs.
-    s_col = {name: quote(Stimulus._meta.get_field(name).column) for name in ("id", "media_kind", "duration")}
-    stimuli = quote(Stimulus._meta.db_table)
-    # and each shown stimulus's duration, for the too-fast check of a submit (RaterTrials.with_stimuli)
-    shown = range(len(MEDIA_COLUMNS)) if durations else ()
-    duration_sql = "".join(
-        f"CASE WHEN {trial.column('id')} = %s THEN (SELECT m.{s_col['duration']} FROM {stimuli} m "
-        f"WHERE m.{s_col['id']} = {trial.column(MEDIA_COLUMNS[k])}) END, " for k in shown)
-    return trial, (
-        f"SELECT {trial.sql}, {duration_sql}s.{s_col['media_kind']}, "
+    return (
+        f"SELECT {trial.column('id')}, {trial.column('session')}, "
         f"r.{r_col['key']}, r.{r_col['attention_passed']}, r.{r_col['playback_failed']} "
         f"FROM {trial.table} "
-        f"LEFT OUTER JOIN {stimuli} s ON s.{s_col['id']} = COALESCE({trial.column('stimulus')}, {trial.column('left')}) "
         f"LEFT OUTER JOIN {quote(Response._meta.db_table)} r ON r.{r_col['trial']} = {trial.column('id')} "
         f"WHERE {trial.column('rater')} = %s ORDER BY {trial.column('index')}")
+
+
+@functools.lru_cache(maxsize=None)
+def _trial_columns():
+    return ModelColumns(Trial, "t")
+
+
+@functools.lru_cache(maxsize=None)
+def _trial_rows_sql(count):
+    """SELECT every Trial column of ``count`` trials by id, then each shown stimulus's duration (what a
+    submit's too-fast check reads) and the media kind of the trial's first stimulus (one item's stimuli
+    share it: it tells which player the page needs)."""
+    quote = connection.ops.quote_name
+    trial = _trial_columns()
+    s_col = {name: quote(Stimulus._meta.get_field(name).column) for name in ("id", "media_kind", "duration")}
+    stimuli = quote(Stimulus._meta.db_table)
+    durations = "".join(
+        f"(SELECT m.{s_col['duration']} FROM {stimuli} m WHERE m.{s_col['id']} = {trial.column(name)}), "
+        for name in MEDIA_COLUMNS)
+    return (
+        f"SELECT {trial.sql}, {durations}s.{s_col['media_kind']} FROM {trial.table} "
+        f"LEFT OUTER JOIN {stimuli} s ON s.{s_col['id']} = COALESCE({trial.column('stimulus')}, {trial.column('left')}) "
+        f"WHERE {trial.column('id')} IN ({', '.join(['%s'] * count)})")
 
 
 @functools.lru_cache(maxsize=None)
@@ -205,30 +220,42 @@ def _served_sql():
     return f"UPDATE {quote(Trial._meta.db_table)} SET {served} = %s WHERE {pk} = %s AND {served} IS NULL"
 
 
-MEDIA_KIND, KEY, PASSED, FAILED = -4, -3, -2, -1   # the stimulus's and the response's columns at the end of each row
-
-
 class RaterTrials:
-    """A rater's whole trial list with which trials are answered, read in one query: what a trial page
-    or a submit needs (the next trial, the one after it, progress, failed checks) without a query each.
-    Trial objects are built only for the rows asked for."""
+    """A rater's trial list with which trials are answered, read in one query: what a trial page or a
+    submit needs (the next trial, the one after it, progress, failed checks) without a query each. The
+    trials' own columns are read in a second query, for the rows asked for only: the trial a page shows
+    and the one after it (which the page prefetches), or the trial a submit answers."""
 
-    def __init__(self, rater, answering: str | None = None):
-        """``answering``: the id of the trial a submit answers; its row carries its stimuli's durations."""
+    def __init__(self, rater):
         self.rater = rater
-        self._answering = answering
-        self._columns, sql = _trial_list_sql(answering is not None)
-        self._fields = self._columns.attnames
-        self._session = self._fields.index("session")
-        shown = [answering] * len(MEDIA_COLUMNS) if answering is not None else []
         with connection.cursor() as cursor:
-            cursor.execute(sql, shown + [rater.pk])
+            cursor.execute(_trial_list_sql(), [rater.pk])
             self._rows = [list(row) for row in cursor.fetchall()]
-        self._by_id = {row[0]: i for i, row in enumerate(self._rows)}
+        self._by_id = {row[ID]: i for i, row in enumerate(self._rows)}
+        self._read = {}   # position -> (Trial's values, the shown stimuli's durations, media kind)
+
+    def _same_session(self, i, j):
+        return j < len(self._rows) and self._rows[j][SESSION] == self._rows[i][SESSION]
+
+    def _row(self, i, *also):
+        """The columns of the trial at position i, read with those at positions ``also`` if not read yet."""
+        if i not in self._read:
+            wanted = [k for k in (i, *also) if k not in self._read]
+            with connection.cursor() as cursor:
+                cursor.execute(_trial_rows_sql(len(wanted)), [self._rows[k][ID] for k in wanted])
+                found = {row[0]: row for row in cursor.fetchall()}
+            n = len(_trial_columns())
+            for k in wanted:
+                row = found[self._rows[k][ID]]
+                self._read[k] = (row[:n], row[n:n + len(MEDIA_COLUMNS)], row[-1])
+        return self._read[i]
 
     def get(self, i):
-        """Trial object for position i, its values converted as the ORM would (e.g. SQLite's datetimes)."""
-        return self._columns.build(self._rows[i][:len(self._fields)])
+        """Trial object for position i, its values converted as the ORM would (e.g. SQLite's datetimes).
+        The trial after it in the same session is read in the same query: a page shows one and prefetches
+        the next."""
+        following = (i + 1,) if self._same_session(i, i + 1) else ()
+        return _trial_columns().build(self._row(i, *following)[0])
 
     def mark_served(self, trial, now):
         """Record when the trial's page was first sent (kept if another request recorded it first)."""
@@ -237,13 +264,11 @@ class RaterTrials:
             cursor.execute(_served_sql(), [connection.ops.adapt_datetimefield_value(now), trial.pk])
 
     def with_stimuli(self, i):
-        """As get, with the trial's stimuli attached as their id and duration only (what the too-fast check
-        reads; any other field is fetched on first use). Only for the trial the list was read ``answering``."""
-        if self._answering is None or self._rows[i][0] != self._answering:
-            raise ValueError("RaterTrials(rater, answering=<trial id>) reads that trial's stimuli's durations")
-        trial = self.get(i)
-        n = len(self._fields)
-        for name, duration in zip(MEDIA_COLUMNS, self._rows[i][n:n + len(MEDIA_COLUMNS)]):
+        """As get (without the next trial), with the trial's stimuli attached as their id and duration only
+        (what the too-fast check reads; any other field is fetched on first use)."""
+        values, durations, _ = self._row(i)
+        trial = _trial_columns().build(values)
+        for name, duration in zip(MEDIA_COLUMNS, durations):
             stimulus_id = getattr(trial, f"{name}_id")
             if stimulus_id is not None:
                 setattr(trial, name, Stimulus.from_db(connection.alias, ["id", "duration"], [stimulus_id, duration]))
@@ -258,7 +283,7 @@ class RaterTrials:
 
     def media_kind(self, i):
         """"audio" or "video": which player the trial at position i needs."""
-        return self._rows[i][MEDIA_KIND] or "video"
+        return self._row(i)[2] or "video"
 
     def mark_answered(self, i, response):
         row = self._rows[i]
@@ -267,7 +292,7 @@ class RaterTrials:
     def next_position(self):
         """As next_trial: the first unanswered trial up to the rater's current session."""
         for i, row in enumerate(self._rows):
-            if row[self._session] <= self.rater.session and row[KEY] is None:
+            if row[SESSION] <= self.rater.session and row[KEY] is None:
                 return i
         return None
 
@@ -277,13 +302,13 @@ class RaterTrials:
 
     def following(self, i):
         """The trial after position i in the same session (answered or not), or None."""
-        if i + 1 < len(self._rows) and self._rows[i + 1][self._session] == self._rows[i][self._session]:
+        if self._same_session(i, i + 1):
             return self.get(i + 1)
         return None
 
     def progress(self):
         """As progress(): (answered, total) over the trials outside practice."""
-        scored = [row for row in self._rows if row[self._session] > 0]
+        scored = [row for row in self._rows if row[SESSION] > 0]
         return sum(row[KEY] is not None for row in scored), len(scored)
 
     # SQLite returns booleans as 0/1, PostgreSQL as False/True; an unanswered trial has None
@@ -294,4 +319,4 @@ class RaterTrials:
         return sum(bool(row[FAILED]) for row in self._rows)
 
     def has_session_after(self, session):
-        return any(row[self._session] > session for row in self._rows)
+        return any(row[SESSION] > session for row in self._rows)

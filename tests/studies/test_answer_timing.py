@@ -1,7 +1,6 @@
 """Answers sooner than the video(s) last (evalsite.studies.answers.too_fast): flagged or refused."""
 from datetime import timedelta
 
-import pytest
 from django.urls import reverse
 from django.utils import timezone
 
@@ -141,7 +140,8 @@ def test_a_mushra_page_needs_every_rated_stimulus_heard(client, db):
     assert not Response.objects.get(trial=trial).too_fast
 
 
-def test_a_submits_trial_list_carries_the_durations_of_the_answered_trial_only(client, small_set):
+def test_a_trial_read_with_its_stimuli_carries_their_durations_from_one_query(
+        client, small_set, django_assert_num_queries):
     from stimuli.models import Stimulus
 
     from evalsite.studies.assignment import RaterTrials
@@ -150,9 +150,13 @@ def test_a_submits_trial_list_carries_the_durations_of_the_answered_trial_only(c
     rater, trial = _served(client, study)
     Stimulus.objects.filter(pk=trial.left_id).update(duration=2.5)
     Stimulus.objects.filter(pk=trial.right_id).update(duration=4.25)
-    trials = RaterTrials(rater, answering=trial.pk)
-    shown = trials.with_stimuli(trials.position(trial.pk))
-    assert (shown.stimulus, shown.left.duration, shown.right.duration) == (None, 2.5, 4.25)
-    other = Trial.objects.filter(rater=rater).exclude(pk=trial.pk).first()
-    with pytest.raises(ValueError, match="answering"):
-        trials.with_stimuli(trials.position(other.pk))
+    other = Trial.objects.filter(rater=rater).exclude(pk=trial.pk).order_by("index").last()
+    Stimulus.objects.filter(pk=other.right_id).update(duration=7.0)
+    with django_assert_num_queries(2):
+        trials = RaterTrials(rater)
+        shown = trials.with_stimuli(trials.position(trial.pk))
+        assert (shown.stimulus, shown.left.duration, shown.right.duration) == (None, 2.5, 4.25)
+    with django_assert_num_queries(0):   # already read: no second query for the same trial
+        assert trials.with_stimuli(trials.position(trial.pk)).right.duration == 4.25
+    with django_assert_num_queries(1):
+        assert trials.with_stimuli(trials.position(other.pk)).right.duration == 7.0

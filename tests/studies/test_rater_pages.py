@@ -5,7 +5,7 @@ from django.urls import reverse
 from django.utils import timezone
 
 from evalsite.studies.assignment import next_trial
-from evalsite.studies.models import BREAK, DONE, TRIALS, Rater
+from evalsite.studies.models import BREAK, DONE, TRIALS, Rater, Trial
 
 from .factories import answer, enter, make_study, to_trials
 
@@ -98,17 +98,22 @@ def statements(captured):
             if not q["sql"].startswith(("SAVEPOINT", "RELEASE SAVEPOINT", "ROLLBACK TO SAVEPOINT"))]
 
 
-def test_a_trial_page_reads_the_rater_and_its_trial_list_only(client, small_set, django_assert_num_queries):
-    """The first view of a trial also records when it was served; a reload reads only."""
+def test_a_trial_page_reads_the_rater_its_trial_list_and_two_trials_only(client, small_set, django_assert_num_queries):
+    """The rater, its trial list (ids, sessions, answers), then the columns of the trial shown and of the
+    one after it (prefetched) in one read; the first view of a trial also records when it was served; a
+    reload reads only."""
     study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
     _, rater = enter(client, study)
     rater = to_trials(client, rater)   # the start just recorded last_seen
-    with django_assert_num_queries(3) as captured:
+    with django_assert_num_queries(4) as captured:
         page = home(client, rater)
-    assert statements(captured) == ["SELECT", "SELECT", "UPDATE"] and "trial-data" in page
-    with django_assert_num_queries(2) as captured:
+    assert statements(captured) == ["SELECT", "SELECT", "SELECT", "UPDATE"] and "trial-data" in page
+    ids = list(Trial.objects.filter(rater=rater).order_by("index").values_list("pk", flat=True))
+    read = captured.captured_queries[2]["sql"]   # with its parameters filled in
+    assert [pk in read for pk in ids] == [True, True] + [False] * (len(ids) - 2), read
+    with django_assert_num_queries(3) as captured:
         reload = home(client, rater)
-    assert statements(captured) == ["SELECT", "SELECT"] and "trial-data" in reload
+    assert statements(captured) == ["SELECT", "SELECT", "SELECT"] and "trial-data" in reload
 
 
 def test_a_trial_page_records_last_seen_after_thirty_seconds(client, small_set, django_assert_num_queries):
@@ -118,9 +123,9 @@ def test_a_trial_page_records_last_seen_after_thirty_seconds(client, small_set, 
     home(client, rater)
     away = timezone.now() - timedelta(seconds=31)
     Rater.objects.filter(pk=rater.pk).update(last_seen=away)
-    with django_assert_num_queries(3) as captured:
+    with django_assert_num_queries(4) as captured:
         home(client, rater)
-    assert statements(captured) == ["SELECT", "UPDATE", "SELECT"]
+    assert statements(captured) == ["SELECT", "UPDATE", "SELECT", "SELECT"]
     assert Rater.objects.get(pk=rater.pk).last_seen > away + timedelta(seconds=30)
 
 
