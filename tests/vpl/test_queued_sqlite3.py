@@ -78,14 +78,18 @@ def test_the_backend_is_the_queued_one_with_a_queue_file_beside_the_database(row
     assert os.path.exists(queue_path())
 
 
-@pytest.mark.parametrize("in_atomic", [True, False], ids=["transaction", "autocommit statement"])
-def test_a_write_waits_for_the_queue_and_goes_ahead_when_it_is_released(row, in_atomic):
+@pytest.mark.parametrize("how", ["transaction", "autocommit statement", "autocommit batch"])
+def test_a_write_waits_for_the_queue_and_goes_ahead_when_it_is_released(row, how):
     def write():
-        if in_atomic:
+        if how == "transaction":
             with transaction.atomic():
                 StimulusSet.objects.filter(pk=row.pk).update(corpus_id="after")
-        else:
+        elif how == "autocommit statement":
             StimulusSet.objects.filter(pk=row.pk).update(corpus_id="after")
+        else:   # executemany outside a transaction: each row commits on its own
+            with connection.cursor() as cursor:
+                cursor.executemany("UPDATE stimuli_stimulusset SET corpus_id = %s WHERE id = %s",
+                                   [("between", row.pk), ("after", row.pk)])
 
     with Holder():
         thread, outcome = in_thread(write)

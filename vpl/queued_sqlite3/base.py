@@ -57,16 +57,30 @@ class WriterQueue:
 
 
 class QueuedCursor(base.SQLiteCursorWrapper):
-    """A write outside a transaction (autocommit) takes the queue for its one statement."""
+    """A write outside a transaction (autocommit) takes the queue for its one statement (``execute``) or
+    its one batch (``executemany``, whose rows each commit on their own, all while the queue is held)."""
 
     queue: WriterQueue | None = None
 
+    def _queued(self, query: str) -> bool:
+        return self.queue is not None and not self.connection.in_transaction and \
+            query.lstrip()[:7].upper().startswith(WRITES)
+
     def execute(self, query: str, params: Any = None) -> Any:
-        if self.queue is None or self.connection.in_transaction or not query.lstrip()[:7].upper().startswith(WRITES):
+        if not self._queued(query):
             return super().execute(query, params)
         self.queue.acquire()
         try:
             return super().execute(query, params)
+        finally:
+            self.queue.release()
+
+    def executemany(self, query: str, param_list: Any) -> Any:
+        if not self._queued(query):
+            return super().executemany(query, param_list)
+        self.queue.acquire()
+        try:
+            return super().executemany(query, param_list)
         finally:
             self.queue.release()
 
