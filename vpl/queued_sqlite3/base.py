@@ -62,27 +62,31 @@ class QueuedCursor(base.SQLiteCursorWrapper):
 
     queue: WriterQueue | None = None
 
-    def _queued(self, query: str) -> bool:
-        return self.queue is not None and not self.connection.in_transaction and \
-            query.lstrip()[:7].upper().startswith(WRITES)
+    def _queue_for(self, query: str) -> WriterQueue | None:
+        """The queue when this statement must take it (a write outside a transaction), else None."""
+        if self.queue is None or self.connection.in_transaction or not query.lstrip()[:7].upper().startswith(WRITES):
+            return None
+        return self.queue
 
     def execute(self, query: str, params: Any = None) -> Any:
-        if not self._queued(query):
+        queue = self._queue_for(query)
+        if queue is None:
             return super().execute(query, params)
-        self.queue.acquire()
+        queue.acquire()
         try:
             return super().execute(query, params)
         finally:
-            self.queue.release()
+            queue.release()
 
     def executemany(self, query: str, param_list: Any) -> Any:
-        if not self._queued(query):
+        queue = self._queue_for(query)
+        if queue is None:
             return super().executemany(query, param_list)
-        self.queue.acquire()
+        queue.acquire()
         try:
             return super().executemany(query, param_list)
         finally:
-            self.queue.release()
+            queue.release()
 
 
 class DatabaseWrapper(base.DatabaseWrapper):
