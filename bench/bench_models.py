@@ -22,7 +22,7 @@ import numpy as np
 from hmmlearn.hmm import GaussianHMM
 from threadpoolctl import threadpool_limits
 
-from synthesis.models import make_model
+from synthesis.models import kernels, make_model
 from synthesis.models.gaussian import StackedFeatures
 from synthesis.models.hmm import Chain, stack_sequences
 
@@ -91,15 +91,16 @@ def em_seconds_per_iteration(data, iterations, repeats):
     model = make_model("jdbn3", seed=0, n_iter=1).fit(data)
     X, starts = stack_sequences(data)
     features = StackedFeatures(model.blocks, model.standardise(X))
-    model.em_step(features, starts)   # compile and warm caches
-    out = {"ours": median_time(lambda: model.em_step(features, starts), repeats * iterations)}
-    log_obs = features.log_observations()
-    _, gamma, _ = model.engine.posteriors(log_obs, starts, want_stats=True)
-    out["parts"] = {
-        "log-densities": median_time(features.log_observations, repeats),
-        "forward-backward": median_time(lambda: model.engine.posteriors(log_obs, starts, want_stats=True), repeats),
-        # (the M step's result replaces the model's parameters; EM is timed already)
-        "M step": median_time(lambda: features.m_step(gamma, model.covariance_floor), repeats)}
+    with kernels.reuse_work_arrays():   # as fit runs its EM iterations
+        model.em_step(features, starts)   # compile and warm caches
+        out = {"ours": median_time(lambda: model.em_step(features, starts), repeats * iterations)}
+        log_obs = features.log_observations()
+        _, gamma, _ = model.engine.posteriors(log_obs, starts, want_stats=True)
+        out["parts"] = {
+            "log-densities": median_time(features.log_observations, repeats),
+            "forward-backward": median_time(lambda: model.engine.posteriors(log_obs, starts, want_stats=True), repeats),
+            # (the M step's result replaces the model's parameters; EM is timed already)
+            "M step": median_time(lambda: features.m_step(gamma, model.covariance_floor), repeats)}
     out["flops"] = em_flops(model, features, len(X))
 
     lengths = np.diff(starts)

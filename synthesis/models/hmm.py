@@ -292,7 +292,7 @@ class DBN(Stored):
         """
         # EM's products are tall and thin: a second BLAS thread gains little and, on a shared or busy
         # machine, stalls them (several times slower), while parallel work runs one process per model.
-        with threadpool_limits(1, user_api="blas"):
+        with threadpool_limits(1, user_api="blas"), kernels.reuse_work_arrays():
             return self._fit(data, metadata)
 
     def _fit(self, data, metadata):

@@ -13,6 +13,10 @@ per SIMD lane: a single sequence's recursion is a chain of dependent K x K produ
 the vector units, while the same step for eight sequences is eight independent ones. Each lane does the
 scalar recursion's arithmetic in the same order, so the results are those of one sequence at a time.
 """
+import contextlib
+import threading
+from collections.abc import Iterator
+
 import numpy as np
 from numba import njit
 
@@ -145,12 +149,42 @@ def _lanes_forward_backward(log_obs, starts, startprob, transmat, want_stats):
     lane_first = starts[:-1][order]
     active = np.bincount(lengths, minlength=lengths.max() + 1)[::-1].cumsum()[::-1][1:]   # n_t, t = 0..T-1
     offsets = np.concatenate([[0], np.cumsum(active * log_obs.shape[1])]).astype(np.int64)
-    obs = np.empty(offsets[-1])
+    obs, alpha = _lanes_buffers(offsets[-1])
     shift = _lanes_gather(log_obs, lane_first, active, offsets, obs)
     np.exp(obs, out=obs)
-    scale, gamma, xi, first = _lanes_kernel(obs, lane_first, active, offsets, startprob, transmat, want_stats)
+    scale, gamma, xi, first = _lanes_kernel(obs, alpha, lane_first, active, offsets, startprob, transmat, want_stats)
     xi = xi * transmat if want_stats else np.zeros_like(transmat)
     return float(np.log(scale).sum() + shift.sum()), gamma, xi, first
+
+
+_BUFFERS = threading.local()
+
+
+@contextlib.contextmanager
+def reuse_work_arrays() -> Iterator[None]:
+    """Within this block (on this thread), the batched forward-backward keeps its two work arrays between
+    calls of the same size and frees them at the end. EM runs it on the same frames every iteration, and
+    two fresh N x K arrays each time cost ~10,000 page faults an iteration (89-91 against 70-76 ms on the
+    bench's 178k frames) once the C allocator has started handing freed memory back to the system, as it
+    does after numba compiles in the same process. Per thread, since the kernels release the GIL."""
+    depth = getattr(_BUFFERS, "depth", 0)
+    _BUFFERS.depth = depth + 1
+    try:
+        yield
+    finally:
+        _BUFFERS.depth = depth
+        if not depth:
+            _BUFFERS.arrays = None
+
+
+def _lanes_buffers(size):
+    """(obs, alpha) work arrays of ``size``: this thread's kept ones inside reuse_work_arrays, else fresh."""
+    if not getattr(_BUFFERS, "depth", 0):
+        return np.empty(size), np.empty(size)
+    kept = getattr(_BUFFERS, "arrays", None)
+    if kept is None or kept[0].size != size:
+        kept = _BUFFERS.arrays = (np.empty(size), np.empty(size))
+    return kept
 
 
 @njit(cache=True, nogil=True)
@@ -174,14 +208,13 @@ def _lanes_gather(log_obs, lane_first, active, offsets, obs):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_kernel(obs, lane_first, active, offsets, startprob, transmat, want_stats):
+def _lanes_kernel(obs, alpha, lane_first, active, offsets, startprob, transmat, want_stats):
     """Forward (Eqs 4, 6) and backward with the lanes innermost, each lane in the scalar kernels' order of
     operations. Returns (the normalisers c_t (N,), gamma (N, K) in frame order, xi / A (K, K), first (K,)).
     Inner loops run over 1-D row views: the compiler vectorises those, not offsets into one flat array."""
     K = len(startprob)
     L = active[0]
     N = len(obs) // K
-    alpha = np.empty_like(obs)
     scale = np.empty(N)
     gamma = np.empty((N, K))
     xi = np.zeros((K, K, L))

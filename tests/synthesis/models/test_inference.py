@@ -200,6 +200,48 @@ def test_many_sequences_equal_one_at_a_time():
     np.testing.assert_allclose(first, sum(p[3] for p in parts), rtol=1e-14)
 
 
+def test_the_batched_recursions_work_arrays_carry_nothing_between_calls_or_threads():
+    """Inside reuse_work_arrays (as fit runs EM), the lanes' work arrays are kept per thread between calls of
+    the same size: a call after another on different values, and calls in threads at once, give exactly
+    what each gives alone on fresh arrays; at the end they are freed."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(14)
+    lengths = np.array([40, 3, 40, 17, 25, 1, 40, 9, 33]) * 60   # long enough for threads to overlap
+    starts = np.concatenate([[0], np.cumsum(lengths)])
+    cases = [(rng.normal(scale=4.0, size=(starts[-1], 5)), rng.dirichlet(np.ones(5)), rng.dirichlet(np.ones(5), size=5))
+             for _ in range(4)]
+
+    def run(case):
+        return kernels.chain_forward_backward(case[0], starts, case[1], case[2], True)
+
+    def alone(case):   # fresh work arrays: another size in between throws the kept ones away
+        kernels.chain_forward_backward(case[0][:-1], starts - np.r_[np.zeros(len(starts) - 1, int), 1],
+                                       case[1], case[2], True)
+        return run(case)
+
+    def kept_run(case):
+        with kernels.reuse_work_arrays():
+            return [run(case) for _ in range(20)][-1]
+
+    expected = [alone(case) for case in cases]
+    size = starts[-1] * 5
+    assert kernels._lanes_buffers(size)[0] is not kernels._lanes_buffers(size)[0]   # outside: fresh
+    with kernels.reuse_work_arrays():
+        assert kernels._lanes_buffers(size)[0] is kernels._lanes_buffers(size)[0]   # inside: kept
+        for case, want in zip(cases + cases[::-1], expected + expected[::-1]):   # one after another
+            got = run(case)
+            assert got[0] == want[0]
+            for a, b in zip(got[1:], want[1:]):
+                np.testing.assert_array_equal(a, b)
+    assert getattr(kernels._BUFFERS, "arrays", None) is None   # freed at the end
+    with ThreadPoolExecutor(4) as pool:
+        for got, want in zip(pool.map(kept_run, cases), expected):
+            assert got[0] == want[0]
+            for a, b in zip(got[1:], want[1:]):
+                np.testing.assert_array_equal(a, b)
+
+
 @pytest.mark.parametrize("implementation", ["log", "scaling"])
 @pytest.mark.parametrize("n_sequences", [1, 12])
 def test_jdbn3_likelihood_equals_hmmlearn(implementation, n_sequences):
