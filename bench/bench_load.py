@@ -7,7 +7,9 @@ preference study (SYNTHETIC stimulus set of 60 kB files), and these phases:
   1. server CPU per request: the server processes' CPU time (main process, workers and reaped workers, from
      /proc) over a run of one endpoint, divided by its requests: the trial page, the answer submit, the
      media request, and the framework's floor measured the same way: a bare view returning a constant and
-     a bare view doing one INSERT (evalsite/bench_views.py, mounted only with VPL_BENCH_VIEWS=1);
+     a bare view doing one INSERT (evalsite/bench_views.py, mounted only with VPL_BENCH_VIEWS=1); the
+     floors run before and after the endpoints, the endpoints in two rounds, and each figure is the lower
+     of its two runs;
   2. closed loop: --closed raters answer --closed-trials trials each as fast as the server replies;
   3. paced: --paced raters spend --think s (x U(0.5, 1.5)) on each of --paced-trials trials, arriving
      spread over one think time; latency percentiles of the trial page and the submit;
@@ -41,6 +43,7 @@ TARGET_PAGE_SUBMIT_CPU_MS = 2.5
 TARGET_FLOOR_RATIO = 2.0
 TARGET_P95_SUBMIT_MS = 50.0
 TARGET_THROUGHPUT_X = 5.0
+ENDPOINT_ROUNDS = 2
 ISSUE_THROUGHPUT_RPS = 154.0
 BASELINE_COMMIT = "3378ccc"   # main when issue 14 was filed
 CSRF_COOKIE = re.compile(r"csrftoken=([A-Za-z0-9]+)")
@@ -354,14 +357,22 @@ def child(args):
         # the floors before and after the endpoints: on a shared machine one run of 400 varies
         floors = [(cpu_phase(pid, server.port, [get("/bench/constant")] * (n // 2)),
                    cpu_phase(pid, server.port, [get(f"/bench/insert/{study.pk}")] * (n // 2)))]
-        cpu["page"] = cpu_phase(pid, server.port, [get(f"/r/{tokens['cpu'][i % len(tokens['cpu'])]}/")
-                                                   for i in range(n)])
         per_rater = -(-n // len(tokens["cpu"]))
-        # each rater's trials in order: rater i's j-th answer, interleaved across raters
-        jobs = [submit(t, order[t][j]) for j in range(per_rater) for t in tokens["cpu"]][:n]
-        cpu["submit"] = cpu_phase(pid, server.port, jobs, threads=min(4, len(tokens["cpu"])))
-        cpu["media"] = cpu_phase(pid, server.port, [get(media[i % len(media)], {"Range": "bytes=0-"})
-                                                    for i in range(n)])
+        # Two rounds of the endpoints, each taken as the lower of the two as the floors are (a shared
+        # machine only ever adds time): round r answers each rater's trials r * per_rater onwards.
+        rounds = []
+        for r in range(ENDPOINT_ROUNDS):
+            spent = {"page": cpu_phase(pid, server.port, [get(f"/r/{tokens['cpu'][i % len(tokens['cpu'])]}/")
+                                                          for i in range(n)])}
+            # each rater's trials in order: rater i's j-th answer, interleaved across raters
+            jobs = [submit(t, order[t][j]) for j in range(r * per_rater, (r + 1) * per_rater)
+                    for t in tokens["cpu"]][:n]
+            spent["submit"] = cpu_phase(pid, server.port, jobs, threads=min(4, len(tokens["cpu"])))
+            spent["media"] = cpu_phase(pid, server.port, [get(media[i % len(media)], {"Range": "bytes=0-"})
+                                                          for i in range(n)])
+            rounds.append(spent)
+        cpu.update({kind: min(spent[kind] for spent in rounds) for kind in ("page", "submit", "media")})
+        cpu["endpoint_runs"] = rounds
         floors.append((cpu_phase(pid, server.port, [get("/bench/constant")] * (n // 2)),
                        cpu_phase(pid, server.port, [get(f"/bench/insert/{study.pk}")] * (n // 2))))
         # the less disturbed of the two runs (a shared machine only ever adds time)
@@ -478,8 +489,9 @@ def report(r, args):
           f"(the lower of a run before and after the endpoints: {runs})")
     for kind in ("page", "submit", "media"):
         target = f", target <= {TARGET_PAGE_SUBMIT_CPU_MS} ms" if kind != "media" else ""
+        runs = "/".join(f"{spent[kind]:.2f}" for spent in cpu["endpoint_runs"])
         print(f"  {kind:<7}{cpu[kind]:>6.2f} ms = {cpu[kind] / insert:.2f}x the one-INSERT floor "
-              f"(target <= {TARGET_FLOOR_RATIO:g}x){target}")
+              f"(target <= {TARGET_FLOOR_RATIO:g}x){target}; the lower of {runs}")
     for phase in ("closed", "paced"):
         p = r[phase]
         pace = f"{p['think_s']:g} s per trial" if p["think_s"] else "closed loop"
@@ -500,7 +512,9 @@ def main():
     parser.add_argument("--workers", type=int, default=3, help="server workers (granian: 2 threads each; the baseline's gunicorn: 4)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--requests", type=int, default=400, help="requests per endpoint in the CPU phase")
-    parser.add_argument("--cpu-raters", type=int, default=20)
+    parser.add_argument("--cpu-raters", type=int, default=40,
+                        help="raters whose pages and answers the CPU phase measures (each answers "
+                             "requests / cpu-raters trials per round, within its first session)")
     parser.add_argument("--closed", type=int, default=60, help="raters in the closed loop")
     parser.add_argument("--closed-trials", type=int, default=10)
     parser.add_argument("--paced", type=int, default=200, help="raters in the paced run")
