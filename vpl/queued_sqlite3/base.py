@@ -12,6 +12,7 @@ the kernel. In-memory databases are not queued.
 import fcntl
 import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 from django.db.backends.sqlite3 import base
@@ -68,25 +69,21 @@ class QueuedCursor(base.SQLiteCursorWrapper):
             return None
         return self.queue
 
-    def execute(self, query: str, params: Any = None) -> Any:
+    def _run(self, run: Callable[..., Any], query: str, *args: Any) -> Any:
         queue = self._queue_for(query)
         if queue is None:
-            return super().execute(query, params)
+            return run(query, *args)
         queue.acquire()
         try:
-            return super().execute(query, params)
+            return run(query, *args)
         finally:
             queue.release()
 
+    def execute(self, query: str, params: Any = None) -> Any:
+        return self._run(super().execute, query, params)
+
     def executemany(self, query: str, param_list: Any) -> Any:
-        queue = self._queue_for(query)
-        if queue is None:
-            return super().executemany(query, param_list)
-        queue.acquire()
-        try:
-            return super().executemany(query, param_list)
-        finally:
-            queue.release()
+        return self._run(super().executemany, query, param_list)
 
 
 class DatabaseWrapper(base.DatabaseWrapper):
