@@ -210,7 +210,7 @@ def _lanes_gather(log_obs, lane_first, active, offsets, obs):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_kernel(obs, alpha, lane_first, active, offsets, startprob, transmat, want_stats):
     """Forward (Eqs 4, 6) and backward with the lanes innermost, each lane in the scalar kernels' order of
-    operations. Returns (the normalisers c_t (N,), gamma (N, K) in frame order, xi / A (K, K), first (K,)).
+    operations; ``alpha`` is a work array of obs's size, overwritten. Returns (the normalisers c_t (N,), gamma (N, K) in frame order, xi / A (K, K), first (K,)).
     Inner loops run over 1-D row views: the compiler vectorises those, not offsets into one flat array."""
     K = len(startprob)
     L = active[0]
