@@ -90,17 +90,21 @@ def em_seconds_per_iteration(data, iterations, repeats):
     Returns {"ours", "parts" (seconds per part of our EM step), "flops", "hmmlearn log", "hmmlearn scaling"}."""
     model = make_model("jdbn3", seed=0, n_iter=1).fit(data)
     X, starts = stack_sequences(data)
-    features = StackedFeatures(model.blocks, model.standardise(X))
-    with kernels.reuse_work_arrays():   # as fit runs its EM iterations
-        model.em_step(features, starts)   # compile and warm caches
-        out = {"ours": median_time(lambda: model.em_step(features, starts), repeats * iterations)}
-        log_obs = features.log_observations()
-        _, gamma, _ = model.engine.posteriors(log_obs, starts, want_stats=True)
-        out["parts"] = {
-            "log-densities": median_time(features.log_observations, repeats),
-            "forward-backward": median_time(lambda: model.engine.posteriors(log_obs, starts, want_stats=True), repeats),
-            # (the M step's result replaces the model's parameters; EM is timed already)
-            "M step": median_time(lambda: features.m_step(gamma, model.covariance_floor), repeats)}
+    plan = model.engine.em_plan(starts)   # as fit lays out the frames, for all its iterations
+    assert isinstance(plan, kernels.LanePlan)
+    features = StackedFeatures(model.blocks, model.standardise(X)[plan.order])
+    model.em_step(features, plan)   # compile and warm caches
+    out = {"ours": median_time(lambda: model.em_step(features, plan), repeats * iterations)}
+    engine = model.engine
+    # the forward-backward overwrites the densities it is given: one copy per timed call, made beforehand
+    copies = [features.log_observations().copy() for _ in range(repeats + 1)]
+    gamma = plan.forward_backward(copies.pop(), engine.startprob_, engine.transmat_)[1].copy()
+    out["parts"] = {
+        "log-densities": median_time(features.log_observations, repeats),
+        "forward-backward": median_time(lambda: plan.forward_backward(copies.pop(), engine.startprob_,
+                                                                      engine.transmat_), repeats),
+        # (the M step's result replaces the model's parameters; EM is timed already)
+        "M step": median_time(lambda: features.m_step(gamma, model.covariance_floor), repeats)}
     out["flops"] = em_flops(model, features, len(X))
 
     lengths = np.diff(starts)

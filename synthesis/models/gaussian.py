@@ -143,6 +143,7 @@ class StackedFeatures:
         shared = [block for block in blocks if block.state_map is None]
         groups = ([shared] if shared else []) + [[block] for block in blocks if block.state_map is not None]
         self.n_frames = len(Z)
+        self._log_obs = None
         self.groups = []
         for group in groups:
             columns = np.unique(np.concatenate([block.columns for block in group]))
@@ -172,17 +173,24 @@ class StackedFeatures:
             yield lo, hi, phi_t
 
     def log_observations(self):
-        """Sum over blocks of each state's log-density, (N, n_states)."""
+        """Sum over blocks of each state's log-density, (n_states, N) in the features' frame order: states as
+        rows, as the batched recursion reads them (kernels.LanePlan). The array is kept and overwritten by
+        the next call (a fresh one every EM iteration costs page faults, see LanePlan)."""
         total = None
         for group, spec, _ in self.groups:
             weights = [block.weights() for block in group]
-            w_t = np.concatenate([np.concatenate([w for w, _ in weights], axis=1).T,
-                                  sum(c for _, c in weights)[None, :]])
-            log_dens = np.empty((self.n_frames, w_t.shape[1]))
+            w = np.concatenate([np.concatenate([w for w, _ in weights], axis=1),
+                                sum(c for _, c in weights)[:, None]], axis=1)
+            if group[0].state_map is None and total is None:
+                if self._log_obs is None or self._log_obs.shape[0] != len(w):
+                    self._log_obs = np.empty((len(w), self.n_frames))
+                log_dens = self._log_obs
+            else:
+                log_dens = np.empty((len(w), self.n_frames))
             for lo, hi, phi_t in self._chunks(spec):
-                np.dot(phi_t.T, w_t, out=log_dens[lo:hi])
+                np.matmul(w, phi_t, out=log_dens[:, lo:hi])
             if group[0].state_map is not None:
-                log_dens = log_dens[:, group[0].state_map]
+                log_dens = log_dens[group[0].state_map]
             if total is None:
                 total = log_dens
             else:
@@ -190,12 +198,12 @@ class StackedFeatures:
         return total
 
     def m_step(self, gamma, floor):
-        """Every block's Eqs 13-14 from the state posteriors gamma (N, n_states)."""
+        """Every block's Eqs 13-14 from the state posteriors gamma (n_states, N), in the features' frame order."""
         for group, spec, offsets in self.groups:
-            resp = group[0].component_responsibilities(gamma)
-            moments = np.zeros((resp.shape[1], offsets[-1] + 1))
+            resp = group[0].component_responsibilities(gamma.T).T
+            moments = np.zeros((resp.shape[0], offsets[-1] + 1))
             for lo, hi, phi_t in self._chunks(spec):
-                moments += resp[lo:hi].T @ phi_t.T
+                moments += resp[:, lo:hi] @ phi_t.T
             totals = moments[:, -1]
             for block, lo, hi in zip(group, offsets[:-1], offsets[1:]):
                 block.update(totals, moments[:, lo:hi], floor)

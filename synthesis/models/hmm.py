@@ -134,6 +134,22 @@ def sample_chain(startprob, transmat, T, rng):
     return states
 
 
+class FrameOrder:
+    """EM on the stacked sequences in their own frame order (``order`` None): for engines whose recursions
+    read (N, n_states) rows, which ``frame_order_posteriors`` turns around."""
+
+    order = None
+
+    def __init__(self, starts: np.ndarray):
+        self.starts = starts
+
+
+def frame_order_posteriors(engine, log_obs, plan):
+    """An engine's EM posteriors on a FrameOrder plan: (loglik, gamma (n, N), stats) from log_obs (n, N)."""
+    loglik, gamma, stats = engine.posteriors(np.ascontiguousarray(log_obs.T), plan.starts, want_stats=True)
+    return loglik, gamma.T, stats
+
+
 class Chain:
     """One ergodic chain: startprob (n,), transmat (n, n) with A[i, j] = P(H_t = j | H_t-1 = i)."""
 
@@ -158,6 +174,18 @@ class Chain:
         """(loglik, gamma (N, n), stats) for the stacked sequences."""
         loglik, gamma, xi, first = kernels.chain_forward_backward(
             log_obs, starts, self.startprob_, self.transmat_, want_stats)
+        return loglik, gamma, (xi, first)
+
+    def em_plan(self, starts):
+        """The frame order EM keeps for the whole fit (``DBN.fit``): many sequences as the lanes of one
+        recursion (kernels.LanePlan), fewer in their own order."""
+        return kernels.LanePlan(starts, self.n_states) if len(starts) - 1 >= kernels.LANES else FrameOrder(starts)
+
+    def em_posteriors(self, log_obs, plan):
+        """(loglik, gamma (n, N), (xi, first)) in plan's frame order, from log_obs (n, N) in it (overwritten)."""
+        if isinstance(plan, FrameOrder):
+            return frame_order_posteriors(self, log_obs, plan)
+        loglik, gamma, xi, first = plan.forward_backward(log_obs, self.startprob_, self.transmat_)
         return loglik, gamma, (xi, first)
 
     def forward(self, log_obs, prior=None):
@@ -292,7 +320,7 @@ class DBN(Stored):
         """
         # EM's products are tall and thin: a second BLAS thread gains little and, on a shared or busy
         # machine, stalls them (several times slower), while parallel work runs one process per model.
-        with threadpool_limits(1, user_api="blas"), kernels.reuse_work_arrays():
+        with threadpool_limits(1, user_api="blas"):
             return self._fit(data, metadata)
 
     def _fit(self, data, metadata):
@@ -304,16 +332,19 @@ class DBN(Stored):
         self.center_ = center
         self.scale_ = np.where(std > 0, std, 1.0)
         Z = self.standardise(X)
-        features = StackedFeatures(self.blocks, Z)
+        plan = self.engine.em_plan(starts)
+        # the features, so the densities and posteriors too, stay in the plan's frame order for the whole fit
+        order = slice(None) if plan.order is None else plan.order
+        features = StackedFeatures(self.blocks, Z[order])
         rng = np.random.default_rng(self.seed)
         labels = self.engine.initialize(Z, starts, rng)
         resp = np.full((len(Z), self.engine.n_states), INIT_SMOOTHING / self.engine.n_states)
         resp[np.arange(len(Z)), labels] += 1.0 - INIT_SMOOTHING
-        features.m_step(resp, self.covariance_floor)
+        features.m_step(resp[order].T, self.covariance_floor)
         jacobian = self._log_jacobian(self.blocks, len(Z))
         self.history_, self.converged_ = [], False
         for _ in range(self.n_iter):
-            self.history_.append(self.em_step(features, starts) + jacobian)
+            self.history_.append(self.em_step(features, plan) + jacobian)
             if len(self.history_) > 1:
                 previous, current = self.history_[-2:]
                 _monitor(self.name, len(self.history_) - 1, previous, current)
@@ -325,9 +356,10 @@ class DBN(Stored):
         self.metadata = dict(metadata or {}, n_sequences=len(starts) - 1, n_frames=int(len(Z)))
         return self
 
-    def em_step(self, features, starts):
-        """One EM iteration on StackedFeatures of standardised data; returns the log-likelihood before it."""
-        loglik, gamma, stats = self.engine.posteriors(features.log_observations(), starts, want_stats=True)
+    def em_step(self, features, plan):
+        """One EM iteration on StackedFeatures of standardised data in the frame order of ``plan`` (the
+        engine's ``em_plan``); returns the log-likelihood before it."""
+        loglik, gamma, stats = self.engine.em_posteriors(features.log_observations(), plan)
         self.engine.update(stats)
         features.m_step(gamma, self.covariance_floor)
         return float(loglik)

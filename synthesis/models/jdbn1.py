@@ -9,8 +9,8 @@ import numpy as np
 
 from . import kernels
 from .gaussian import GaussianBlock
-from .hmm import (DBN, EYEBROW, HEAD, SPEECH, check_stochastic, label_transitions, one_sequence, reestimate_transitions,
-                  sample_chain, state_count)
+from .hmm import (DBN, EYEBROW, HEAD, SPEECH, FrameOrder, check_stochastic, frame_order_posteriors, label_transitions,
+                  one_sequence, reestimate_transitions, sample_chain, state_count)
 from .kmeans import kmeans
 
 
@@ -52,6 +52,12 @@ class FactorialChain:
         loglik, gamma, xi_h, xi_e, first = kernels.factorial_forward_backward(
             log_obs, starts, self.pi_h_, self.a_h_, self.pi_e_, self.a_e_, want_stats)
         return loglik, gamma, (xi_h, xi_e, first)
+
+    def em_plan(self, starts):
+        return FrameOrder(starts)
+
+    def em_posteriors(self, log_obs, plan):
+        return frame_order_posteriors(self, log_obs, plan)
 
     def forward(self, log_obs):
         return kernels.factorial_forward(log_obs, one_sequence(log_obs), self.pi_h_, self.a_h_, self.pi_e_, self.a_e_)

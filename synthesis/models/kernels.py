@@ -8,15 +8,12 @@ of the log normalisers.
 Sequences are stacked along axis 0 and delimited by ``starts`` (L + 1,), as in hmmlearn's ``lengths``.
 Factorial states are flattened as ``i * ne + j`` for head state i and eyebrow state j.
 
-With at least ``LANES`` sequences, the chain's forward-backward advances ``LANES`` of them together, one
-per SIMD lane: a single sequence's recursion is a chain of dependent K x K products too small to fill
-the vector units, while the same step for eight sequences is eight independent ones. Each lane does the
-scalar recursion's arithmetic in the same order, so the results are those of one sequence at a time.
+With at least ``LANES`` sequences, the chain's forward-backward advances all of them together, one per
+SIMD lane (``LanePlan``): a single sequence's recursion is a chain of dependent K x K products too small
+to fill the vector units, while the same step for many sequences is many independent ones. Each lane
+does the scalar recursion's arithmetic in the same order, so the posteriors are those of one sequence
+at a time. EM keeps its frames in the lanes' order for the whole fit.
 """
-import contextlib
-import threading
-from collections.abc import Iterator
-
 import numpy as np
 from numba import njit
 
@@ -140,187 +137,166 @@ def chain_forward_backward(log_obs, starts, startprob, transmat, want_stats):
 LANES = 8   # at least this many sequences: their recursions advance together
 
 
+class LanePlan:
+    """Many sequences as the lanes of one recursion, and that recursion's work arrays.
+
+    The sequences, longest first, are the lanes: step t holds the n_t sequences longer than t, and the
+    frames are laid out as columns, step after step: column ``offsets[t] + l`` is lane l's frame t, which
+    is frame ``order[offsets[t] + l]`` of the stacked sequences. Per-state arrays are (K, N) in that order,
+    so each state's row at step t is one contiguous run over the lanes (the inner loops vectorise) and no
+    padding is computed. EM lays its features out in this order for the whole fit (``DBN.fit``), so the
+    densities arrive in it and the posteriors leave in it, with no reordering per iteration; the work
+    arrays are kept for the fit too (fresh N x K arrays every iteration cost ~10,000 page faults an
+    iteration once the C allocator hands freed memory back to the system).
+    """
+
+    def __init__(self, starts: np.ndarray, n_states: int):
+        lengths = np.diff(starts)
+        lanes = np.argsort(-lengths, kind="stable")
+        self.active = np.bincount(lengths, minlength=lengths.max() + 1)[::-1].cumsum()[::-1][1:]   # n_t
+        self.offsets = np.concatenate([[0], np.cumsum(self.active)]).astype(np.int64)
+        step = np.repeat(np.arange(len(self.active)), self.active)
+        self.order = starts[:-1][lanes][np.arange(len(step)) - self.offsets[step]] + step
+        size = (n_states, int(starts[-1]))
+        self.alpha, self.weighted, self.gamma = np.empty(size), np.empty(size), np.empty(size)
+
+    def forward_backward(self, log_obs: np.ndarray, startprob: np.ndarray, transmat: np.ndarray):
+        """Smoothed gamma (Eq 3), the summed pairwise posteriors xi (Eq 12) and gamma_1, for log_obs (K, N)
+        in this plan's order, which is overwritten (with the scaled densities).
+
+        Returns (loglik, gamma (K, N) in this plan's order, xi_sum (K, K), first_sum (K,)); gamma is this
+        plan's work array, overwritten by the next call.
+        """
+        shift = _shift_columns(log_obs)
+        np.exp(log_obs, out=log_obs)
+        scale, first = _lanes_kernel(log_obs, self.alpha, self.weighted, self.gamma, self.active, self.offsets,
+                                     startprob, transmat)
+        # xi_t(i, j) = alpha_t(i) A_ij O_t+1(j) beta_t+1(j) / c_t+1, summed over t and lanes as one product
+        xi = (self.alpha @ self.weighted.T) * transmat
+        return float(np.log(scale).sum() + shift.sum()), self.gamma, xi, first
+
+
 def _lanes_forward_backward(log_obs, starts, startprob, transmat, want_stats):
-    """chain_forward_backward for many sequences at once. The sequences, longest first, are the lanes of
-    one recursion: step t holds a (K, n_t) table for the n_t sequences longer than t, so the inner loops
-    run over lanes (vectorised) and no padding is computed."""
-    lengths = np.diff(starts)
-    order = np.argsort(-lengths, kind="stable")
-    lane_first = starts[:-1][order]
-    active = np.bincount(lengths, minlength=lengths.max() + 1)[::-1].cumsum()[::-1][1:]   # n_t, t = 0..T-1
-    offsets = np.concatenate([[0], np.cumsum(active * log_obs.shape[1])]).astype(np.int64)
-    obs, alpha = _lanes_buffers(offsets[-1])
-    shift = _lanes_gather(log_obs, lane_first, active, offsets, obs)
-    np.exp(obs, out=obs)
-    scale, gamma, xi, first = _lanes_kernel(obs, alpha, lane_first, active, offsets, startprob, transmat, want_stats)
-    xi = xi * transmat if want_stats else np.zeros_like(transmat)
-    return float(np.log(scale).sum() + shift.sum()), gamma, xi, first
-
-
-_BUFFERS = threading.local()
-
-
-@contextlib.contextmanager
-def reuse_work_arrays() -> Iterator[None]:
-    """Within this block (on this thread), the batched forward-backward keeps its two work arrays between
-    calls of the same size and frees them at the end. EM runs it on the same frames every iteration, and
-    two fresh N x K arrays each time cost ~10,000 page faults an iteration (89-91 against 70-76 ms on the
-    bench's 178k frames) once the C allocator has started handing freed memory back to the system, as it
-    does after numba compiles in the same process. Per thread, since the kernels release the GIL."""
-    depth = getattr(_BUFFERS, "depth", 0)
-    _BUFFERS.depth = depth + 1
-    try:
-        yield
-    finally:
-        _BUFFERS.depth = depth
-        if not depth:
-            _BUFFERS.arrays = None
-
-
-def _lanes_buffers(size):
-    """(obs, alpha) work arrays of ``size``: this thread's kept ones inside reuse_work_arrays, else fresh."""
-    if not getattr(_BUFFERS, "depth", 0):
-        return np.empty(size), np.empty(size)
-    kept = getattr(_BUFFERS, "arrays", None)
-    if kept is None or kept[0].size != size:
-        kept = _BUFFERS.arrays = (np.empty(size), np.empty(size))
-    return kept
+    """chain_forward_backward for many sequences at once, through a LanePlan (frame order in and out)."""
+    plan = LanePlan(starts, log_obs.shape[1])
+    loglik, gamma_lanes, xi, first = plan.forward_backward(np.ascontiguousarray(log_obs[plan.order].T),
+                                                           startprob, transmat)
+    gamma = np.empty_like(log_obs)
+    gamma[plan.order] = gamma_lanes.T
+    return loglik, gamma, (xi if want_stats else np.zeros_like(transmat)), first
 
 
 @njit(cache=True, nogil=True)
-def _lanes_gather(log_obs, lane_first, active, offsets, obs):
-    """obs[offsets[t] + k * n_t + l] = log_obs of lane l's frame t minus that frame's maximum; returns
-    the maxima (N,) in frame order."""
-    K = log_obs.shape[1]
-    shift = np.empty(log_obs.shape[0])
-    for t in range(len(active)):
-        n, o = active[t], offsets[t]
-        for l in range(n):
-            f = lane_first[l] + t
-            m = log_obs[f, 0]
-            for k in range(1, K):
-                if log_obs[f, k] > m:
-                    m = log_obs[f, k]
-            shift[f] = m
-            for k in range(K):
-                obs[o + k * n + l] = log_obs[f, k] - m
+def _shift_columns(x):
+    """Subtract each column's maximum from x (K, N) in place; returns the maxima (N,)."""
+    K, N = x.shape
+    shift = x[0].copy()
+    for k in range(1, K):
+        row = x[k]
+        for c in range(N):
+            if row[c] > shift[c]:
+                shift[c] = row[c]
+    for k in range(K):
+        row = x[k]
+        for c in range(N):
+            row[c] -= shift[c]
     return shift
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_kernel(obs, alpha, lane_first, active, offsets, startprob, transmat, want_stats):
-    """Forward (Eqs 4, 6) and backward with the lanes innermost, each lane in the scalar kernels' order of
-    operations; ``alpha`` is a work array of obs's size, overwritten. Returns (the normalisers c_t (N,), gamma (N, K) in frame order, xi / A (K, K), first (K,)).
-    Inner loops run over 1-D row views: the compiler vectorises those, not offsets into one flat array."""
-    K = len(startprob)
+def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, transmat):
+    """Forward (Eqs 4, 6) and backward over the lanes of a LanePlan, each lane in the scalar kernels'
+    order of operations. obs (K, N) holds the scaled densities; alpha, weighted and gamma (K, N) are
+    written: the normalised alpha, O_t+1 beta_t+1 / c_t+1 at step t's columns (zero for lanes that end at
+    t), and gamma. Returns (the normalisers c_t (N,), first (K,)).
+    The arrays are read through flat 1-D views, state k's run at step t being [k N + o_t, k N + o_t + n_t):
+    the compiler vectorises loops over such views, not over slices of 2-D arrays."""
+    K, N = obs2.shape
+    obs, alpha, weighted, gamma = obs2.ravel(), alpha2.ravel(), weighted2.ravel(), gamma2.ravel()
     L = active[0]
-    N = len(obs) // K
+    T = len(active)
     scale = np.empty(N)
-    gamma = np.empty((N, K))
-    xi = np.zeros((K, K, L))
     first = np.zeros(K)
-    beta = np.empty((K, L))
-    new = np.empty((K, L))
-    w = np.empty((K, L))
-    g = np.empty((K, L))
+    beta = np.empty(K * L)
+    new = np.empty(K * L)
     c = np.empty(L)
-    for t in range(len(active)):
+    for t in range(T):
         n, o = active[t], offsets[t]
-        cur = alpha[o:o + K * n]
-        ob = obs[o:o + K * n]
         if t == 0:
             for k in range(K):
-                row, orow, p0 = cur[k * n:(k + 1) * n], ob[k * n:(k + 1) * n], startprob[k]
+                row, orow, p0 = alpha[k * N + o:k * N + o + n], obs[k * N + o:k * N + o + n], startprob[k]
                 for l in range(n):
                     row[l] = p0 * orow[l]
         else:
-            m = active[t - 1]
-            prev = alpha[offsets[t - 1]:offsets[t - 1] + K * m]
+            p = offsets[t - 1]
             for j in range(K):
-                row = cur[j * n:(j + 1) * n]
+                row = alpha[j * N + o:j * N + o + n]
                 row[:] = 0.0
                 for i in range(K):
                     a = transmat[i, j]
-                    src = prev[i * m:i * m + n]
+                    src = alpha[i * N + p:i * N + p + n]
                     for l in range(n):
                         row[l] += src[l] * a
-                orow = ob[j * n:(j + 1) * n]
+                orow = obs[j * N + o:j * N + o + n]
                 for l in range(n):
                     row[l] *= orow[l]
-        _normalise_lanes(cur, K, n, c, scale[o // K:o // K + n])
-    for t in range(len(active) - 1, -1, -1):
+        # each lane normalised to sum to one (as _normalise); the sums are the normalisers
+        sums = c[:n]
+        sums[:] = 0.0
+        for k in range(K):
+            row = alpha[k * N + o:k * N + o + n]
+            for l in range(n):
+                sums[l] += row[l]
+        st = scale[o:o + n]
+        for l in range(n):
+            st[l] = sums[l]
+            sums[l] = 1.0 / sums[l]
+        for k in range(K):
+            row = alpha[k * N + o:k * N + o + n]
+            for l in range(n):
+                row[l] *= sums[l]
+    for t in range(T - 1, -1, -1):
         n, o = active[t], offsets[t]
-        at = alpha[o:o + K * n]
-        n1 = active[t + 1] if t + 1 < len(active) else 0
+        n1 = active[t + 1] if t + 1 < T else 0
         if n1 > 0:
             o1 = offsets[t + 1]
-            ob1, s1 = obs[o1:o1 + K * n1], scale[o1 // K:o1 // K + n1]
-            inv = c[:n1]
+            inv, s1 = c[:n1], scale[o1:o1 + n1]
             for l in range(n1):
                 inv[l] = 1.0 / s1[l]
             for j in range(K):
-                wj, oj, bj = w[j, :n1], ob1[j * n1:(j + 1) * n1], beta[j, :n1]
+                wj, oj, bj = weighted[j * N + o:j * N + o + n1], obs[j * N + o1:j * N + o1 + n1], beta[j * L:j * L + n1]
                 for l in range(n1):
                     wj[l] = oj[l] * bj[l] * inv[l]
             for i in range(K):
-                row = new[i, :n1]
+                row = new[i * L:i * L + n1]
                 row[:] = 0.0
                 for j in range(K):
                     a = transmat[i, j]
-                    wj = w[j, :n1]
+                    wj = weighted[j * N + o:j * N + o + n1]
                     for l in range(n1):
                         row[l] += a * wj[l]
-            if want_stats:
-                for i in range(K):
-                    ai = at[i * n:i * n + n1]
-                    for j in range(K):
-                        acc, wj = xi[i, j, :n1], w[j, :n1]
-                        for l in range(n1):
-                            acc[l] += ai[l] * wj[l]
-        # the sequences that end at t start from beta = 1
-        new[:, n1:n] = 1.0
-        beta[:, :n] = new[:, :n]
+        # the sequences that end at t start from beta = 1 and have no next frame
         for k in range(K):
-            gk, bk, ak = g[k, :n], beta[k, :n], at[k * n:(k + 1) * n]
-            for l in range(n):
-                gk[l] = bk[l] * ak[l]
+            new[k * L + n1:k * L + n] = 1.0
+            weighted[k * N + o + n1:k * N + o + n] = 0.0
+        beta, new = new, beta
         tot = c[:n]
         tot[:] = 0.0
         for k in range(K):
-            gk = g[k, :n]
+            gk, bk, ak = gamma[k * N + o:k * N + o + n], beta[k * L:k * L + n], alpha[k * N + o:k * N + o + n]
             for l in range(n):
+                gk[l] = bk[l] * ak[l]
                 tot[l] += gk[l]
         for l in range(n):
             tot[l] = 1.0 / tot[l]
         for k in range(K):
-            gk = g[k, :n]
+            gk = gamma[k * N + o:k * N + o + n]
             for l in range(n):
                 gk[l] *= tot[l]
-        for l in range(n):
-            f = lane_first[l] + t
-            for k in range(K):
-                gamma[f, k] = g[k, l]
         if t == 0:
             for k in range(K):
-                first[k] += g[k, :n].sum()
-    return scale, gamma, xi.sum(axis=2), first
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _normalise_lanes(table, K, n, c, scale):
-    """Scale each lane of table (K rows of n) to sum to one (as _normalise); the sums go to scale."""
-    c[:n] = 0.0
-    for k in range(K):
-        row = table[k * n:(k + 1) * n]
-        for l in range(n):
-            c[l] += row[l]
-    for l in range(n):
-        scale[l] = c[l]
-        c[l] = 1.0 / c[l]
-    for k in range(K):
-        row = table[k * n:(k + 1) * n]
-        for l in range(n):
-            row[l] *= c[l]
+                first[k] += gamma[k * N + o:k * N + o + n].sum()
+    return scale, first
 
 
 @njit(cache=True, nogil=True)

@@ -200,46 +200,46 @@ def test_many_sequences_equal_one_at_a_time():
     np.testing.assert_allclose(first, sum(p[3] for p in parts), rtol=1e-14)
 
 
-def test_the_batched_recursions_work_arrays_carry_nothing_between_calls_or_threads():
-    """Inside reuse_work_arrays (as fit runs EM), the lanes' work arrays are kept per thread between calls of
-    the same size: a call after another on different values, and calls in threads at once, give exactly
-    what each gives alone on fresh arrays; at the end they are freed."""
-    from concurrent.futures import ThreadPoolExecutor
-
+def test_a_lane_plans_work_arrays_carry_nothing_between_calls():
+    """EM keeps one LanePlan, and so its work arrays, for the whole fit: a call after calls on other values
+    gives exactly what a fresh plan gives."""
     rng = np.random.default_rng(14)
-    lengths = np.array([40, 3, 40, 17, 25, 1, 40, 9, 33]) * 60   # long enough for threads to overlap
+    lengths = np.array([40, 3, 40, 17, 25, 1, 40, 9, 33])
     starts = np.concatenate([[0], np.cumsum(lengths)])
     cases = [(rng.normal(scale=4.0, size=(starts[-1], 5)), rng.dirichlet(np.ones(5)), rng.dirichlet(np.ones(5), size=5))
              for _ in range(4)]
 
-    def run(case):
-        return kernels.chain_forward_backward(case[0], starts, case[1], case[2], True)
+    def run(plan, case):
+        return plan.forward_backward(np.ascontiguousarray(case[0][plan.order].T), case[1], case[2])
 
-    def alone(case):   # fresh work arrays: another size in between throws the kept ones away
-        kernels.chain_forward_backward(case[0][:-1], starts - np.r_[np.zeros(len(starts) - 1, int), 1],
-                                       case[1], case[2], True)
-        return run(case)
+    expected = [run(kernels.LanePlan(starts, 5), case) for case in cases]
+    kept = kernels.LanePlan(starts, 5)
+    for case, want in zip(cases + cases[::-1], expected + expected[::-1]):
+        got = run(kept, case)
+        assert got[0] == want[0]
+        for a, b in zip(got[1:], want[1:]):
+            np.testing.assert_array_equal(a, b)
 
-    def kept_run(case):
-        with kernels.reuse_work_arrays():
-            return [run(case) for _ in range(20)][-1]
 
-    expected = [alone(case) for case in cases]
-    size = starts[-1] * 5
-    assert kernels._lanes_buffers(size)[0] is not kernels._lanes_buffers(size)[0]   # outside: fresh
-    with kernels.reuse_work_arrays():
-        assert kernels._lanes_buffers(size)[0] is kernels._lanes_buffers(size)[0]   # inside: kept
-        for case, want in zip(cases + cases[::-1], expected + expected[::-1]):   # one after another
-            got = run(case)
-            assert got[0] == want[0]
-            for a, b in zip(got[1:], want[1:]):
-                np.testing.assert_array_equal(a, b)
-    assert getattr(kernels._BUFFERS, "arrays", None) is None   # freed at the end
-    with ThreadPoolExecutor(4) as pool:
-        for got, want in zip(pool.map(kept_run, cases), expected):
-            assert got[0] == want[0]
-            for a, b in zip(got[1:], want[1:]):
-                np.testing.assert_array_equal(a, b)
+def test_em_in_the_lanes_order_equals_em_in_the_sequences_order(monkeypatch):
+    """With LANES or more sequences EM keeps the features, densities and posteriors in the lanes' order
+    (kernels.LanePlan) for the whole fit; made to keep the sequences' own order, it fits the same model."""
+    from synthesis.models.hmm import FrameOrder
+
+    rng = np.random.default_rng(15)
+    data = random_sequences(rng, rng.integers(20, 120, size=12))
+    lanes = make_model("jdbn3", n_states=4, n_iter=6, tol=0, seed=0)
+    assert isinstance(lanes.engine.em_plan(np.cumsum([0] + [len(d[0]) for d in data])), kernels.LanePlan)
+    lanes.fit(data)
+    frames = make_model("jdbn3", n_states=4, n_iter=6, tol=0, seed=0)
+    monkeypatch.setattr(frames.engine, "em_plan", FrameOrder)
+    frames.fit(data)
+    assert len(lanes.history_) == len(frames.history_) == 6
+    np.testing.assert_allclose(lanes.history_, frames.history_, rtol=1e-12)
+    np.testing.assert_allclose(lanes.engine.transmat_, frames.engine.transmat_, rtol=1e-9, atol=1e-12)
+    for a, b in zip(lanes.blocks, frames.blocks):
+        np.testing.assert_allclose(a.means_, b.means_, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(a.covars_, b.covars_, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("implementation", ["log", "scaling"])
