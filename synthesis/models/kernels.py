@@ -167,6 +167,9 @@ class LanePlan:
         Returns (loglik, gamma (K, N) in this plan's order, xi_sum (K, K), first_sum (K,)); gamma is this
         plan's work array, overwritten by the next call.
         """
+        if log_obs.shape != self.alpha.shape or not log_obs.flags.c_contiguous:
+            # the kernels write through flat views, which a non-contiguous array would copy
+            raise ValueError(f"log_obs must be a C-contiguous {self.alpha.shape} array, got {log_obs.shape}")
         shift = _shift_columns(log_obs)
         np.exp(log_obs, out=log_obs)
         scale, first = _lanes_kernel(log_obs, self.alpha, self.weighted, self.gamma, self.active, self.offsets,
@@ -188,18 +191,24 @@ def _lanes_forward_backward(log_obs, starts, startprob, transmat, want_stats):
 
 @njit(cache=True, nogil=True)
 def _shift_columns(x):
-    """Subtract each column's maximum from x (K, N) in place; returns the maxima (N,)."""
+    """Subtract each column's maximum from x (K, N) in place; returns the maxima (N,). A block of columns
+    at a time, so the subtraction finds them still in cache (one pass through memory, not two)."""
     K, N = x.shape
-    shift = x[0].copy()
-    for k in range(1, K):
-        row = x[k]
-        for c in range(N):
-            if row[c] > shift[c]:
-                shift[c] = row[c]
-    for k in range(K):
-        row = x[k]
-        for c in range(N):
-            row[c] -= shift[c]
+    flat = x.ravel()
+    shift = np.empty(N)
+    for lo in range(0, N, 512):
+        hi = min(lo + 512, N)
+        top = shift[lo:hi]
+        top[:] = flat[lo:hi]
+        for k in range(1, K):
+            row = flat[k * N + lo:k * N + hi]
+            for c in range(hi - lo):
+                if row[c] > top[c]:
+                    top[c] = row[c]
+        for k in range(K):
+            row = flat[k * N + lo:k * N + hi]
+            for c in range(hi - lo):
+                row[c] -= top[c]
     return shift
 
 

@@ -219,6 +219,8 @@ def test_a_lane_plans_work_arrays_carry_nothing_between_calls():
         assert got[0] == want[0]
         for a, b in zip(got[1:], want[1:]):
             np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="C-contiguous"):   # its kernels write through flat views
+        kept.forward_backward(np.asfortranarray(cases[0][0][kept.order].T), cases[0][1], cases[0][2])
 
 
 def test_em_in_the_lanes_order_equals_em_in_the_sequences_order(monkeypatch):
