@@ -53,10 +53,13 @@ def median_time(fn, repeats):
 
 
 def gemm_flops_per_second(repeats, n=1000):
-    """The machine's double-precision GEMM rate on this thread (n x n times n x n, 2 n^3 flops)."""
+    """The machine's double-precision GEMM rate on this thread (n x n times n x n, 2 n^3 flops): the
+    fastest of ``repeats`` products, since a floor is what the machine can do (the median of five varied
+    from 56 to 69 GFLOP/s between runs on a shared machine, and the floor with it)."""
     a, b = np.random.default_rng(3).random((2, n, n))
     a @ b
-    return 2.0 * n ** 3 / median_time(lambda: a @ b, repeats)
+    best = min(median_time(lambda: a @ b, 1) for _ in range(repeats))
+    return 2.0 * n ** 3 / best
 
 
 def em_flops(model, features, n_frames):
@@ -170,7 +173,7 @@ def main(argv=None):
     print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); "
           "medians of thread CPU time")
     with threadpool_limits(1):
-        rate = gemm_flops_per_second(5)
+        rate = gemm_flops_per_second(9)
         em = em_seconds_per_iteration(data, iterations, repeats)
         ours = em["ours"]
         floor = sum(em["flops"].values()) / rate
