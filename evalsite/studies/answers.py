@@ -8,10 +8,9 @@ from django.utils import timezone
 
 from vpl.model_rows import insert, update
 
-from .assignment import RaterTrials, study_config
+from .assignment import RaterTrials, rater_with_trial, study_config
 from .kinds import get_kind
 from .models import BREAK, ENDED, REPEAT, TRIALS, Response
-from .plain_sql import rater_with_study
 from .questionnaires import finished_state
 
 MAX_LOG_EVENTS = 500
@@ -147,13 +146,13 @@ def submit(rater_token, trial_id, payload):
 
 
 def _submit(rater_token, trial_id, payload):
-    # Five statements: lock the rater (evalsite/studies/plain_sql.py), read its trial list, read the answered
-    # trial (with its stimuli's durations, which judge too-fast answers), insert the answer, update the
-    # rater (vpl/model_rows.py). The lock covers the rater's row only (FOR UPDATE OF the rater): the study row it
-    # joins is shared by every rater of it.
+    # Four statements: lock and read the rater with the answered trial (with its stimuli's durations, which
+    # judge too-fast answers; assignment.rater_with_trial), read its trial list, insert the answer, update
+    # the rater (vpl/model_rows.py). The lock covers the rater's row only (FOR UPDATE OF the rater): the
+    # study row it joins is shared by every rater of it.
     with transaction.atomic():
-        rater = rater_with_study(rater_token, lock=True)
-        trials = RaterTrials(rater) if rater else None
+        rater, answered = rater_with_trial(rater_token, trial_id)
+        trials = RaterTrials(rater, [answered] if answered else ()) if rater else None
         position = trials.position(trial_id) if trials else None
         if position is None:
             raise AnswerError(404, "no such trial for this rater")

@@ -12,6 +12,7 @@ from vpl.model_rows import ModelColumns
 
 from .kinds import get_kind, rater_seed
 from .models import DONE, ENDED, Rater, Response, Study, Trial
+from .plain_sql import build_rater, rater_columns, rater_sql
 from .studyfile import study_design_hash
 from .recruitment import note_platform_ids
 
@@ -204,10 +205,10 @@ def _trial_columns():
 
 
 @functools.lru_cache(maxsize=None)
-def _trial_rows_sql(count):
-    """SELECT every Trial column of ``count`` trials by id, then each shown stimulus's duration (what a
-    submit's too-fast check reads) and the media kind of the trial's first stimulus (one item's stimuli
-    share it: it tells which player the page needs)."""
+def _trial_row_parts():
+    """(select list, join) of a trial's full row: every Trial column, then each shown stimulus's duration
+    (what a submit's too-fast check reads) and the media kind of the trial's first stimulus (one item's
+    stimuli share it: it tells which player the page needs)."""
     quote = connection.ops.quote_name
     trial = _trial_columns()
     s_col = {name: quote(Stimulus._meta.get_field(name).column) for name in ("id", "media_kind", "duration")}
@@ -215,10 +216,35 @@ def _trial_rows_sql(count):
     durations = "".join(
         f"(SELECT m.{s_col['duration']} FROM {stimuli} m WHERE m.{s_col['id']} = {trial.column(name)}), "
         for name in MEDIA_COLUMNS)
-    return (
-        f"SELECT {trial.sql}, {durations}s.{s_col['media_kind']} FROM {trial.table} "
-        f"LEFT OUTER JOIN {stimuli} s ON s.{s_col['id']} = COALESCE({trial.column('stimulus')}, {trial.column('left')}) "
-        f"WHERE {trial.column('id')} IN ({', '.join(['%s'] * count)})")
+    return (f"{trial.sql}, {durations}ms.{s_col['media_kind']}",
+            f"LEFT OUTER JOIN {stimuli} ms ON ms.{s_col['id']} = "
+            f"COALESCE({trial.column('stimulus')}, {trial.column('left')}) ")
+
+
+@functools.lru_cache(maxsize=None)
+def _trial_rows_sql(count):
+    """SELECT the full rows (_trial_row_parts) of ``count`` trials by id."""
+    trial = _trial_columns()
+    columns, join = _trial_row_parts()
+    return (f"SELECT {columns} FROM {trial.table} {join}"
+            f"WHERE {trial.column('id')} IN ({', '.join(['%s'] * count)})")
+
+
+def rater_with_trial(token: str, trial_id: int) -> tuple[Rater | None, tuple | None]:
+    """A submit's first read, in one statement: the rater whose token this is, with its study and its row
+    locked (as rater_with_study(token, lock=True)), and the full row of the trial it answers (for
+    RaterTrials' ``read``), None when the rater has no trial of that id. (None, None): no such rater."""
+    trial = _trial_columns()
+    columns, join = _trial_row_parts()
+    sql = rater_sql(True, columns, f"LEFT OUTER JOIN {trial.table} ON {trial.column('id')} = %s "
+                                   f"AND {trial.column('rater')} = {rater_columns()[0].column('id')} {join}")
+    with connection.cursor() as cursor:
+        cursor.execute(sql, [trial_id, token])
+        row = cursor.fetchone()
+    if row is None:
+        return None, None
+    rater, trial_row = build_rater(row)
+    return rater, (tuple(trial_row) if trial_row[0] is not None else None)
 
 
 @functools.lru_cache(maxsize=None)
@@ -234,13 +260,21 @@ class RaterTrials:
     trials' own columns are read in a second query, for the rows asked for only: the trial a page shows
     and the one after it (which the page prefetches), or the trial a submit answers."""
 
-    def __init__(self, rater):
+    def __init__(self, rater, read=()):
+        """``read``: full rows (_trial_row_parts) read with the rater already (rater_with_trial)."""
         self.rater = rater
         with connection.cursor() as cursor:
             cursor.execute(_trial_list_sql(), [rater.pk])
             self._rows = [list(row) for row in cursor.fetchall()]
         self._by_id = {row[ID]: i for i, row in enumerate(self._rows)}
         self._read = {}   # position -> (Trial's values, the shown stimuli's durations, media kind)
+        for row in read:
+            if row[0] in self._by_id:
+                self._keep(self._by_id[row[0]], row)
+
+    def _keep(self, i, row):
+        n = len(_trial_columns())
+        self._read[i] = (row[:n], row[n:n + len(MEDIA_COLUMNS)], row[-1])
 
     def _same_session(self, i, j):
         return j < len(self._rows) and self._rows[j][SESSION] == self._rows[i][SESSION]
@@ -252,10 +286,8 @@ class RaterTrials:
             with connection.cursor() as cursor:
                 cursor.execute(_trial_rows_sql(len(wanted)), [self._rows[k][ID] for k in wanted])
                 found = {row[0]: row for row in cursor.fetchall()}
-            n = len(_trial_columns())
             for k in wanted:
-                row = found[self._rows[k][ID]]
-                self._read[k] = (row[:n], row[n:n + len(MEDIA_COLUMNS)], row[-1])
+                self._keep(k, found[self._rows[k][ID]])
         return self._read[i]
 
     def get(self, i):

@@ -142,20 +142,21 @@ def test_concurrent_submissions_over_http_store_exactly_one_answer(live_server, 
     assert Response.objects.get(trial=trials[0]).key == uuid.UUID(same_key)
 
 
-def test_a_submit_is_five_statements_and_locks_the_rater_row_only(client, rating_rater, django_assert_num_queries):
-    """Lock the rater, read its trial list, read the answered trial (with its stimuli's durations), insert
-    the answer, update the rater (plus the savepoints of the transaction; on PostgreSQL the lock names the
-    rater's table, not the study it joins)."""
+def test_a_submit_is_four_statements_and_locks_the_rater_row_only(client, rating_rater, django_assert_num_queries):
+    """Lock and read the rater with the answered trial (and its stimuli's durations), read its trial list,
+    insert the answer, update the rater (plus the savepoints of the transaction; on PostgreSQL the lock
+    names the rater's table, not the study or the trial it joins)."""
     from django.db import connection
 
     trial = next_trial(rating_rater)
-    with django_assert_num_queries(7) as captured:
+    with django_assert_num_queries(6) as captured:
         assert answer(client, trial, score=2.0).status_code == 201
     sql = [q["sql"] for q in captured.captured_queries]
     kinds = [s.split()[0] for s in sql if not s.startswith(("SAVEPOINT", "RELEASE SAVEPOINT"))]
-    assert kinds == ["SELECT", "SELECT", "SELECT", "INSERT", "UPDATE"]
+    assert kinds == ["SELECT", "SELECT", "INSERT", "UPDATE"]
     others = trial.rater.trials.exclude(pk=trial.pk).values_list("pk", flat=True)
-    assert trial.pk in sql[3] and not any(pk in sql[3] for pk in others), sql[3]   # the answered trial only
+    # the first read names the rater and the answered trial only
+    assert trial.rater.token in sql[1] and trial.pk in sql[1] and not any(pk in sql[1] for pk in others), sql[1]
     if connection.vendor == "postgresql":
         # the lock names the rater table's alias only (evalsite/studies/plain_sql.py), not the study's
         assert re.search(r'FROM "studies_rater" r INNER JOIN "studies_study" s ON .* FOR UPDATE OF r$', sql[1]), sql[1]
