@@ -231,11 +231,16 @@ def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, t
     c = np.empty(L)
     for t in range(T):
         n, o = active[t], offsets[t]
+        # each lane is normalised to sum to one (as _normalise); the sums, the normalisers, are taken
+        # state by state as each state's row is finished (the order _normalise adds them in)
+        sums = c[:n]
+        sums[:] = 0.0
         if t == 0:
             for k in range(K):
                 row, orow, p0 = alpha[k * N + o:k * N + o + n], obs[k * N + o:k * N + o + n], startprob[k]
                 for l in range(n):
                     row[l] = p0 * orow[l]
+                    sums[l] += row[l]
         else:
             p = offsets[t - 1]
             for j in range(K):
@@ -249,13 +254,7 @@ def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, t
                 orow = obs[j * N + o:j * N + o + n]
                 for l in range(n):
                     row[l] *= orow[l]
-        # each lane normalised to sum to one (as _normalise); the sums are the normalisers
-        sums = c[:n]
-        sums[:] = 0.0
-        for k in range(K):
-            row = alpha[k * N + o:k * N + o + n]
-            for l in range(n):
-                sums[l] += row[l]
+                    sums[l] += row[l]
         st = scale[o:o + n]
         for l in range(n):
             st[l] = sums[l]
