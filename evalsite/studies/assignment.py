@@ -230,7 +230,7 @@ def _trial_rows_sql(count):
             f"WHERE {trial.column('id')} IN ({', '.join(['%s'] * count)})")
 
 
-def rater_with_trial(token: str, trial_id: int) -> tuple[Rater | None, tuple | None]:
+def rater_with_trial(token: str, trial_id: str) -> tuple[Rater | None, tuple | None]:
     """A submit's first read, in one statement: the rater whose token this is, with its study and its row
     locked (as rater_with_study(token, lock=True)), and the full row of the trial it answers (for
     RaterTrials' ``read``), None when the rater has no trial of that id. (None, None): no such rater."""

@@ -174,8 +174,9 @@ class StackedFeatures:
 
     def log_observations(self):
         """Sum over blocks of each state's log-density, (n_states, N) in the features' frame order: states as
-        rows, as the batched recursion reads them (kernels.LanePlan). The array is kept and overwritten by
-        the next call (a fresh one every EM iteration costs page faults, see LanePlan)."""
+        rows, as the batched recursion reads them (kernels.LanePlan). Where the first group is the shared one
+        (every chain model), its array is the result, kept and overwritten by the next call (a fresh one
+        every EM iteration costs page faults, see LanePlan)."""
         total = None
         for group, spec, _ in self.groups:
             weights = [block.weights() for block in group]

@@ -160,9 +160,10 @@ class LanePlan:
         size = (n_states, int(starts[-1]))
         self.alpha, self.weighted, self.gamma = np.empty(size), np.empty(size), np.empty(size)
 
-    def forward_backward(self, log_obs: np.ndarray, startprob: np.ndarray, transmat: np.ndarray):
-        """Smoothed gamma (Eq 3), the summed pairwise posteriors xi (Eq 12) and gamma_1, for log_obs (K, N)
-        in this plan's order, which is overwritten (with the scaled densities).
+    def forward_backward(self, log_obs: np.ndarray, startprob: np.ndarray, transmat: np.ndarray,
+                         want_stats: bool = True):
+        """Smoothed gamma (Eq 3), the summed pairwise posteriors xi (Eq 12; zeros unless ``want_stats``) and
+        gamma_1, for log_obs (K, N) in this plan's order, which is overwritten (with the scaled densities).
 
         Returns (loglik, gamma (K, N) in this plan's order, xi_sum (K, K), first_sum (K,)); gamma is this
         plan's work array, overwritten by the next call.
@@ -175,7 +176,7 @@ class LanePlan:
         scale, first = _lanes_kernel(log_obs, self.alpha, self.weighted, self.gamma, self.active, self.offsets,
                                      startprob, transmat)
         # xi_t(i, j) = alpha_t(i) A_ij O_t+1(j) beta_t+1(j) / c_t+1, summed over t and lanes as one product
-        xi = (self.alpha @ self.weighted.T) * transmat
+        xi = (self.alpha @ self.weighted.T) * transmat if want_stats else np.zeros_like(transmat)
         return float(np.log(scale).sum() + shift.sum()), self.gamma, xi, first
 
 
@@ -183,10 +184,10 @@ def _lanes_forward_backward(log_obs, starts, startprob, transmat, want_stats):
     """chain_forward_backward for many sequences at once, through a LanePlan (frame order in and out)."""
     plan = LanePlan(starts, log_obs.shape[1])
     loglik, gamma_lanes, xi, first = plan.forward_backward(np.ascontiguousarray(log_obs[plan.order].T),
-                                                           startprob, transmat)
+                                                           startprob, transmat, want_stats)
     gamma = np.empty_like(log_obs)
     gamma[plan.order] = gamma_lanes.T
-    return loglik, gamma, (xi if want_stats else np.zeros_like(transmat)), first
+    return loglik, gamma, xi, first
 
 
 @njit(cache=True, nogil=True)
