@@ -11,29 +11,28 @@ languages.md) and the catalog does not change. As in Django, the translated text
 the values put into it are escaped.
 """
 import functools
+import weakref
+from collections.abc import MutableMapping
+from typing import Any
 
 from django.template import engines
 from django.templatetags.static import static
 from django.utils.html import format_html, json_script
 from django.utils.safestring import SafeString
 from django.utils.translation import get_language, gettext, pgettext, trim_whitespace
-from jinja2 import Environment, TemplateSyntaxError, nodes
+from jinja2 import Environment, Template, TemplateSyntaxError, nodes
 from jinja2.ext import Extension
 from markupsafe import Markup
 
 from .i18n import study_text, trial_script_texts
 
 
-@functools.lru_cache(maxsize=4096)
-def _catalog_text(language: str, message: str, context: str | None) -> Markup:
-    # The catalogs are read once per process (translation.activate never reloads them), so a text
-    # looked up once per language stays right; a page shows about twenty.
-    return Markup(pgettext(context, message) if context else gettext(message))
-
-
 class DjangoTranslationTags(Extension):
     """``trans`` and ``blocktrans`` as Django's i18n library writes them (the forms the trial pages use:
-    no plural, no ``asvar``)."""
+    no plural, no ``asvar``), translated when the template is compiled: into the language active then,
+    which is the language the template is cached for (TranslatedEnvironment). A page then looks nothing
+    up: a lookup per message, each asking Django for the active language, was a third of a trial page's
+    rendering (bench/README.md). Each tag's Output node keeps ``translation = (context, message)``."""
 
     tags = {"trans", "blocktrans"}
 
@@ -42,8 +41,7 @@ class DjangoTranslationTags(Extension):
         if token.value == "trans":
             message = parser.stream.expect("string").value
             context = parser.stream.expect("string").value if parser.stream.skip_if("name:context") else None
-            call = self.call_method("_trans", [nodes.Const(message), nodes.Const(context)], lineno=token.lineno)
-            return nodes.Output([call], lineno=token.lineno)
+            return self._output(message, context, nodes.TemplateData(_translate(message, context)), token.lineno)
         trimmed, context, values = False, None, {}
         while parser.stream.current.type != "block_end":
             if parser.stream.skip_if("name:trimmed"):
@@ -82,20 +80,51 @@ class DjangoTranslationTags(Extension):
             message = trim_whitespace(message)
         keys = list(dict.fromkeys(names))
         mapping = nodes.Dict([nodes.Pair(nodes.Const(n), values.get(n) or nodes.Name(n, "load")) for n in keys])
-        call = self.call_method("_blocktrans", [nodes.Const(message), mapping, nodes.Const(context)],
-                                lineno=token.lineno)
-        return nodes.Output([call], lineno=token.lineno)
+        text = _translate(message, context)
+        if not _fits(text, keys):   # as Django's blocktrans: a translation its values do not fit gives way
+            text = message
+        if not keys:   # Django formats even then: %% is a literal %
+            return self._output(message, context, nodes.TemplateData(text % {}), token.lineno)
+        # the translated text is trusted markup; Markup's % escapes the values put into it
+        return self._output(message, context, nodes.Mod(nodes.MarkSafe(nodes.Const(text)), mapping), token.lineno)
 
-    def _trans(self, message: str, context: str | None) -> Markup:
-        return _catalog_text(get_language(), message, context)
+    @staticmethod
+    def _output(message: str, context: str | None, node: nodes.Expr, lineno: int) -> nodes.Output:
+        output = nodes.Output([node], lineno=lineno)
+        output.translation = (context, message)
+        return output
 
-    def _blocktrans(self, message: str, values: dict, context: str | None) -> Markup:
-        """``message`` translated, its %(name)s placeholders filled with the escaped values (Django's
-        blocktrans; a translation that does not fit its values falls back to the message, as there)."""
-        try:
-            return self._trans(message, context) % values
-        except (KeyError, ValueError):
-            return Markup(message) % values
+
+def _translate(message: str, context: str | None) -> str:
+    return pgettext(context, message) if context else gettext(message)
+
+
+def _fits(text: str, names: list[str]) -> bool:
+    try:
+        text % dict.fromkeys(names, "")
+    except (KeyError, ValueError, TypeError):
+        return False
+    return True
+
+
+class TranslatedEnvironment(Environment):
+    """Templates compiled and cached once per language (DjangoTranslationTags translates at compile time).
+    Templates a page extends or imports are loaded while it renders, so in the same language."""
+
+    def _load_template(self, name: str, globals: MutableMapping[str, Any] | None) -> Template:
+        # Jinja2 3.1's own, with the active language in the cache key
+        if self.loader is None:
+            raise TypeError("no loader for this environment specified")
+        cache_key = (weakref.ref(self.loader), name, get_language())
+        template = self.cache.get(cache_key) if self.cache is not None else None
+        if template is not None and (not self.auto_reload or template.is_up_to_date):
+            if globals:
+                template.globals.update(globals)
+            return template
+        template = self.loader.load(self, name, self.make_globals(globals))
+        if self.cache is not None:
+            self.cache[cache_key] = template
+        return template
 
 
 def stimulus_element(video: dict, media_kind: str) -> SafeString:
@@ -124,7 +153,7 @@ def trial_foot(part: str, trial_script: str = "") -> Markup:
 
 def environment(**options) -> Environment:
     """The Environment Django's Jinja2 backend builds (settings.TEMPLATES names this)."""
-    env = Environment(extensions=[DjangoTranslationTags], **options)
+    env = TranslatedEnvironment(extensions=[DjangoTranslationTags], **options)
     env.globals.update(static=static, get_language=get_language, stimulus_element=stimulus_element,
                        trial_foot=trial_foot, trial_texts=lambda: json_script(trial_script_texts(), "trial-text"))
     env.filters["studytext"] = study_text

@@ -66,14 +66,9 @@ def test_forms_django_would_render_differently_are_refused(env, source, problem)
 
 
 def looked_up(env, path):
-    """The (context, message) pairs the compiled template looks up."""
-    found = set()
-    for call in env.parse(path.read_text()).find_all(nodes.Call):
-        if isinstance(call.node, nodes.ExtensionAttribute) and call.node.identifier.endswith("DjangoTranslationTags"):
-            message = call.args[0].value
-            context = call.args[-1].value
-            found.add((context, message))
-    return found
+    """The (context, message) pairs the template's translation tags translate."""
+    return {output.translation for output in env.parse(path.read_text()).find_all(nodes.Output)
+            if hasattr(output, "translation")}
 
 
 def extracted(path):
@@ -93,3 +88,39 @@ def test_makemessages_finds_every_message_the_trial_pages_look_up(env, path):
 
 def test_the_extension_is_the_environments():
     assert any(isinstance(ext, DjangoTranslationTags) for ext in engines["jinja2"].env.extensions.values())
+
+
+def test_a_template_is_compiled_once_per_language(env):
+    name = "studies/_trial_foot_before.html"
+    with translation.override("en"):
+        english = env.get_template(name)
+        assert env.get_template(name) is english   # cached
+    with translation.override("de"):
+        german = env.get_template(name)
+    assert german is not english
+    assert "Cancel" in english.render() and "Cancel" not in german.render()
+    assert "Abbrechen" in german.render()   # locale/de's "Cancel"
+    with translation.override("en"):
+        assert env.get_template(name) is english
+
+
+def test_a_page_and_the_templates_it_extends_and_imports_share_its_language(env):
+    with translation.override("de"):
+        page = env.get_template("studies/preference_trial.html").render(
+            videos=[{"label": "A", "url": "/m/1"}, {"label": "B", "url": "/m/2"}], media_kind="video",
+            trial={"session": 1, "practice": False}, answered=1, total=4, percent=25, prefetch=[], client="{}",
+            question="", allow_none=False)
+    assert "Absenden" in page and "A abspielen" in page   # the page's own, the macro's (imported)
+    assert 'lang="de"' in page   # trial_base's block, from page.html (extended)
+    assert "Submit" not in page and "Play A" not in page
+
+
+def test_a_translation_its_values_do_not_fit_gives_way_to_the_message(env, monkeypatch):
+    import evalsite.studies.jinja as jinja_module
+
+    monkeypatch.setattr(jinja_module, "gettext", lambda message: "Spiele %(nummer)s")
+    template = env.from_string('{% blocktrans trimmed with label=x %}Play {{ label }}{% endblocktrans %}')
+    assert template.render(x="<A>") == "Play &lt;A&gt;"
+    monkeypatch.setattr(jinja_module, "gettext", lambda message: "Spiele %(label)s")
+    assert env.from_string('{% blocktrans trimmed with label=x %}Play {{ label }}{% endblocktrans %}').render(
+        x="<A>") == "Spiele &lt;A&gt;"
