@@ -265,7 +265,7 @@ class RaterTrials:
         self.rater = rater
         with connection.cursor() as cursor:
             cursor.execute(_trial_list_sql(), [rater.pk])
-            self._rows = [list(row) for row in cursor.fetchall()]
+            self._rows = list(cursor.fetchall())   # of tuples: a list per row cost 7 us for 75 rows
         self._by_id = {row[ID]: i for i, row in enumerate(self._rows)}
         self._read = {}   # position -> (Trial's values, the shown stimuli's durations, media kind)
         for row in read:
@@ -326,8 +326,8 @@ class RaterTrials:
         return self._row(i)[2] or "video"
 
     def mark_answered(self, i, response):
-        row = self._rows[i]
-        row[KEY], row[PASSED], row[FAILED] = response.key, response.attention_passed, response.playback_failed
+        self._rows[i] = (self._rows[i][ID], self._rows[i][SESSION], response.key, response.attention_passed,
+                         response.playback_failed)
 
     def next_position(self):
         """As next_trial: the first unanswered trial up to the rater's current session."""
