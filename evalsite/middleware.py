@@ -1,8 +1,14 @@
-"""Turn a database outage into a clear, retryable answer instead of a 500 page."""
+"""The site's own middleware: a database outage as a clear, retryable answer instead of a 500 page; the
+security headers of every response; sessions, users and messages kept off the paths a token opens."""
 import logging
+from collections.abc import Callable
 
+from django.contrib.auth.middleware import AuthenticationMiddleware
+from django.contrib.messages.middleware import MessageMiddleware
+from django.contrib.sessions.middleware import SessionMiddleware
 from django.db import InterfaceError, OperationalError
-from django.http import HttpResponse, JsonResponse
+from django.http import HttpRequest, HttpResponse, JsonResponse
+from django.http.response import HttpResponseBase
 
 log = logging.getLogger(__name__)
 
@@ -83,3 +89,34 @@ class SecurityHeadersMiddleware:
         response.headers.setdefault("Content-Security-Policy", policy)
         response.headers.setdefault("Permissions-Policy", permissions)
         return response
+
+
+# The paths whose own opaque id is the credential: a rater's pages and answers (/r/<token>/...), the stimuli
+# (/m/<id>), and the framework floors that bench/bench_load.py compares them with (/bench/, mounted only for
+# it). No view there reads a session, a user or a message (the study entry /s/ keeps its session).
+TOKEN_PATHS = ("/r/", "/m/", "/bench/")
+
+
+class _NotOnTokenPaths:
+    """A Django middleware that steps aside on TOKEN_PATHS: the session store, the lazy user and the message
+    storage each cost every rater request a little for nothing (bench/README.md). Subclasses of Django's
+    own, so its checks (admin.E408-E410) still find them."""
+
+    get_response: Callable[[HttpRequest], HttpResponseBase]
+
+    def __call__(self, request: HttpRequest) -> HttpResponseBase:
+        if request.path_info.startswith(TOKEN_PATHS):
+            return self.get_response(request)
+        return super().__call__(request)  # type: ignore[misc]
+
+
+class SessionMiddlewareExceptTokenPaths(_NotOnTokenPaths, SessionMiddleware):
+    pass
+
+
+class AuthenticationMiddlewareExceptTokenPaths(_NotOnTokenPaths, AuthenticationMiddleware):
+    pass
+
+
+class MessageMiddlewareExceptTokenPaths(_NotOnTokenPaths, MessageMiddleware):
+    pass

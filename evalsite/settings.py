@@ -100,13 +100,14 @@ MIDDLEWARE = [
     "django.middleware.security.SecurityMiddleware",
     "evalsite.middleware.SecurityHeadersMiddleware",
     "whitenoise.middleware.WhiteNoiseMiddleware",
-    "django.contrib.sessions.middleware.SessionMiddleware",
+    # Sessions, users and messages, except on the paths a rater's token or a stimulus id opens (middleware.py).
+    "evalsite.middleware.SessionMiddlewareExceptTokenPaths",
     # The rater's browser picks the language unless the study names one (evalsite.studies.i18n).
     "django.middleware.locale.LocaleMiddleware",
     "django.middleware.common.CommonMiddleware",
     "django.middleware.csrf.CsrfViewMiddleware",
-    "django.contrib.auth.middleware.AuthenticationMiddleware",
-    "django.contrib.messages.middleware.MessageMiddleware",
+    "evalsite.middleware.AuthenticationMiddlewareExceptTokenPaths",
+    "evalsite.middleware.MessageMiddlewareExceptTokenPaths",
     "django.middleware.clickjacking.XFrameOptionsMiddleware",
     "evalsite.middleware.DatabaseUnavailableMiddleware",
 ]
