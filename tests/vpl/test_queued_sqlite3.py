@@ -190,3 +190,28 @@ def test_waiters_take_turns_one_at_a_time(tmp_path):
         thread.join()
     assert counter["value"] == 400
     assert counter["most_inside"] == 1
+
+
+@pytest.mark.parametrize("query, expected", [
+    ("SELECT %s, %s", "SELECT ?, ?"),
+    ("SELECT '100%%', '%%s' WHERE name LIKE %s", "SELECT '100%', '%s' WHERE name LIKE ?"),   # literals stay
+    ("SELECT 1", "SELECT 1"),
+])
+def test_placeholders_are_converted_as_django_converts_them_and_remembered(query, expected):
+    from django.db.backends.sqlite3.base import SQLiteCursorWrapper
+
+    from vpl.queued_sqlite3.base import qmark_query
+
+    assert qmark_query(query) == expected
+    django_cursor = SQLiteCursorWrapper.__new__(SQLiteCursorWrapper)
+    assert SQLiteCursorWrapper.convert_query(django_cursor, query) == expected
+    hits = qmark_query.cache_info().hits
+    assert qmark_query(str(query)) == expected and qmark_query.cache_info().hits == hits + 1
+
+
+def test_statements_with_format_or_named_parameters_run_as_before(row):
+    with connection.cursor() as cursor:
+        cursor.execute("SELECT %s || '%%', corpus_id FROM stimuli_stimulusset WHERE id = %s", ["50", row.pk])
+        assert cursor.fetchone() == ("50%", "before")
+        cursor.execute("SELECT %(a)s + %(b)s", {"a": 1, "b": 2})
+        assert cursor.fetchone() == (3,)

@@ -1,4 +1,4 @@
-"""Django's SQLite backend with its writers queued on a lock file.
+"""Django's SQLite backend with its writers queued on a lock file (and its placeholder conversion remembered).
 
 SQLite lets one connection write at a time. A writer that finds the database locked sleeps in SQLite's
 busy handler for 1, 2, 5, 10, ... 100 ms before it looks again, so under a burst of answers the lock is
@@ -10,6 +10,7 @@ answers with a retryable 503 (evalsite.middleware). A lock held by a process tha
 the kernel. In-memory databases are not queued.
 """
 import fcntl
+import functools
 import os
 import time
 from collections.abc import Callable
@@ -57,9 +58,18 @@ class WriterQueue:
             self.fd = None
 
 
+@functools.lru_cache(maxsize=2048)
+def qmark_query(query: str) -> str:
+    """Django's "format" to "qmark" conversion of a query (SQLiteCursorWrapper.convert_query), remembered:
+    its look-behind regex cost 7-26 us per statement on 200-600 characters of SQL, against 0.2 us for a
+    lookup, and a site runs the same few statements over and over."""
+    return base.FORMAT_QMARK_REGEX.sub("?", query).replace("%%", "%")
+
+
 class QueuedCursor(base.SQLiteCursorWrapper):
     """A write outside a transaction (autocommit) takes the queue for its one statement (``execute``) or
-    its one batch (``executemany``, whose rows each commit on their own, all while the queue is held)."""
+    its one batch (``executemany``, whose rows each commit on their own, all while the queue is held).
+    Queries are converted to SQLite's placeholders through qmark_query."""
 
     queue: WriterQueue | None = None
 
@@ -81,6 +91,11 @@ class QueuedCursor(base.SQLiteCursorWrapper):
 
     def execute(self, query: str, params: Any = None) -> Any:
         return self._run(super().execute, query, params)
+
+    def convert_query(self, query: str, *, param_names: list[str] | None = None) -> str:
+        if param_names is None:
+            return qmark_query(query)
+        return super().convert_query(query, param_names=param_names)
 
     def executemany(self, query: str, param_list: Any) -> Any:
         return self._run(super().executemany, query, param_list)
