@@ -4,9 +4,9 @@ served through the same middleware and WSGI server (deploy/web_server.py) as the
 Mounted only when VPL_BENCH_VIEWS is on (settings.BENCH_VIEWS); a deployment never serves them.
 """
 from django.http import HttpResponse
-from django.views.decorators.cache import never_cache
 
 from evalsite.studies.models import Invite
+from vpl.never_cache import never_cache
 
 
 @never_cache

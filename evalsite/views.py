@@ -3,7 +3,8 @@ import logging
 
 from django.db import connection
 from django.http import JsonResponse
-from django.views.decorators.cache import never_cache
+
+from vpl.never_cache import never_cache
 
 log = logging.getLogger(__name__)
 

@@ -12,11 +12,11 @@ import numpy as np
 from django.http import JsonResponse
 from django.shortcuts import redirect, render
 from django.utils import timezone
-from django.views.decorators.cache import never_cache
 from django.utils.translation import gettext
 from django.views.decorators.http import require_GET, require_POST
 
 from vpl.ids import is_opaque_id, opaque_id
+from vpl.never_cache import never_cache
 from vpl.opaque_urls import reverse_opaque
 
 from .answers import AnswerError, playback_screened_out, submit
