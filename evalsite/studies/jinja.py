@@ -151,10 +151,17 @@ def trial_foot(part: str, trial_script: str = "") -> Markup:
     return _trial_foot(part, get_language(), trial_script or "")
 
 
+@functools.lru_cache(maxsize=256)
+def static_url(path: str) -> str:
+    """Django's ``static``, once per path and process: a file's URL does not change while a process runs
+    (a manifest storage reads its manifest once), and finding it cost 25 us a page."""
+    return static(path)
+
+
 def environment(**options) -> Environment:
     """The Environment Django's Jinja2 backend builds (settings.TEMPLATES names this)."""
     env = TranslatedEnvironment(extensions=[DjangoTranslationTags], **options)
-    env.globals.update(static=static, get_language=get_language, stimulus_element=stimulus_element,
+    env.globals.update(static=static_url, get_language=get_language, stimulus_element=stimulus_element,
                        trial_foot=trial_foot, trial_texts=lambda: json_script(trial_script_texts(), "trial-text"))
     env.filters["studytext"] = study_text
     return env

@@ -124,3 +124,10 @@ def test_a_translation_its_values_do_not_fit_gives_way_to_the_message(env, monke
     monkeypatch.setattr(jinja_module, "gettext", lambda message: "Spiele %(label)s")
     assert env.from_string('{% blocktrans trimmed with label=x %}Play {{ label }}{% endblocktrans %}').render(
         x="<A>") == "Spiele &lt;A&gt;"
+
+
+def test_static_is_djangos(env):
+    from django.templatetags.static import static
+
+    assert env.from_string("{{ static('studies/studies.css') }}").render() == static("studies/studies.css")
+    assert env.from_string("{{ static('studies/trial.js') }}").render() == static("studies/trial.js")
