@@ -79,14 +79,18 @@ class DjangoTranslationTags(Extension):
         if trimmed:
             message = trim_whitespace(message)
         keys = list(dict.fromkeys(names))
-        mapping = nodes.Dict([nodes.Pair(nodes.Const(n), values.get(n) or nodes.Name(n, "load")) for n in keys])
+        # every placeholder is %(name)s, so escaping each value and formatting the plain text is what
+        # Markup's % does, without its per-value wrappers (a page formats nine of these)
+        mapping = nodes.Dict([nodes.Pair(nodes.Const(n), nodes.Filter(values.get(n) or nodes.Name(n, "load"),
+                                                                     "escape", [], [], None, None))
+                              for n in keys])
         text = _translate(message, context)
         if not _fits(text, keys):   # as Django's blocktrans: a translation its values do not fit gives way
             text = message
         if not keys:   # Django formats even then: %% is a literal %
             return self._output(message, context, nodes.TemplateData(text % {}), token.lineno)
-        # the translated text is trusted markup; Markup's % escapes the values put into it
-        return self._output(message, context, nodes.Mod(nodes.MarkSafe(nodes.Const(text)), mapping), token.lineno)
+        # the translated text is trusted markup, the values put into it are escaped
+        return self._output(message, context, nodes.MarkSafe(nodes.Mod(nodes.Const(text), mapping)), token.lineno)
 
     @staticmethod
     def _output(message: str, context: str | None, node: nodes.Expr, lineno: int) -> nodes.Output:
