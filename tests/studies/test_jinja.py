@@ -131,3 +131,13 @@ def test_static_is_djangos(env):
 
     assert env.from_string("{{ static('studies/studies.css') }}").render() == static("studies/studies.css")
     assert env.from_string("{{ static('studies/trial.js') }}").render() == static("studies/trial.js")
+
+
+def test_a_template_loaded_with_translations_off_is_cached_apart(env, settings):
+    settings.LANGUAGE_CODE = "de"
+    name = "studies/_trial_foot_before.html"
+    with translation.override(None):   # deactivate_all, as a @no_translations command runs
+        assert translation.get_language() is None
+        assert "Cancel" in env.get_template(name).render()   # untranslated, under its own key
+    with translation.override("de"):
+        assert "Abbrechen" in env.get_template(name).render()
