@@ -25,8 +25,9 @@ from pathlib import Path
 from bench.bench_load import process_tree_cpu
 from deploy.process import free_port
 
-APPS = '''
-BODY = b"x" * 6000
+BODY_SIZE = 6000
+APPS = f'''
+BODY = b"x" * {BODY_SIZE}
 
 
 class Iterable:
@@ -51,7 +52,6 @@ def as_iterable(environ, start_response):
     start_response("200 OK", [("Content-Type", "text/html"), ("Content-Length", str(len(BODY)))])
     return Iterable([BODY])
 '''
-BODY_SIZE = 6000
 
 
 def serve(directory, app, port):

@@ -9,7 +9,7 @@ from django.urls import get_resolver
 os.environ.setdefault("DJANGO_SETTINGS_MODULE", "evalsite.settings")
 django_application = get_wsgi_application()
 # Import every view now, as the worker starts: else the first request of each worker imports them (the
-# statistics pull in scipy and matplotlib), 1-2 s on this project's two-core machines.
+# statistics pull in scipy and matplotlib), 1-5 s on this project's two-core machines (4.6 s on 2026-12-21).
 get_resolver().url_patterns
 
 
