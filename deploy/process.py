@@ -8,7 +8,8 @@ import sys
 import tempfile
 import time
 import urllib.request
-from contextlib import contextmanager
+from collections.abc import Iterable
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from deploy.web_server import web_command
@@ -30,6 +31,30 @@ def database_url(settings_dict):
     host = settings_dict.get("HOST") or "127.0.0.1"
     port = settings_dict.get("PORT") or 5432
     return f"postgres://{user}@{host}:{port}/{settings_dict['NAME']}"
+
+
+def stop_groups(procs: Iterable[subprocess.Popen], timeout: float = 20.0, resend_every: float = 1.0) -> None:
+    """Stop the process groups led by ``procs`` (started with ``start_new_session``): SIGTERM, sent again every
+    ``resend_every`` seconds while a group's leader runs, then SIGKILL for what is left after ``timeout``.
+
+    Why again: a granian worker installs its SIGTERM handler only after it has imported the app (seconds), so a
+    SIGTERM that arrives while it imports runs the handler it inherited from the master and is lost; the master
+    then waits for that worker forever.
+    """
+    running = [p for p in procs if p.poll() is None]
+    deadline = time.monotonic() + timeout
+    while running and time.monotonic() < deadline:
+        for proc in running:
+            with suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+        resend_at = min(deadline, time.monotonic() + resend_every)
+        while running and time.monotonic() < resend_at:
+            time.sleep(0.05)
+            running = [p for p in running if p.poll() is None]
+    for proc in running:
+        with suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
 
 
 class Server:
@@ -76,12 +101,8 @@ class Server:
         self.proc.wait()
 
     def stop(self):
-        if self.proc and self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                self.kill()
+        if self.proc:
+            stop_groups([self.proc])
 
 
 @contextmanager

@@ -16,11 +16,10 @@ import subprocess
 import sys
 import time
 from collections.abc import Mapping
-from pathlib import Path
 
+from deploy.process import ROOT, stop_groups
 from deploy.web_server import web_command
 
-ROOT = Path(__file__).resolve().parent.parent
 RESTARTED = ("report worker",)   # a crashed report worker must not take the site down with it
 RESTART_PAUSE_S = 5.0
 
@@ -77,14 +76,7 @@ def main() -> int:
                 stopping.append(True)
             time.sleep(0.2)
     finally:
-        for child in children.values():
-            if child.poll() is None:
-                os.killpg(child.pid, signal.SIGTERM)
-        for child in children.values():
-            try:
-                child.wait(20)
-            except subprocess.TimeoutExpired:
-                os.killpg(child.pid, signal.SIGKILL)
+        stop_groups(children.values())
     return status
 
 

@@ -4,6 +4,7 @@ Each test runs the real site under its WSGI server (granian, deploy/web_server.p
 afterwards that every answer sent is stored exactly once.
 """
 import json
+import select
 import socket
 import sqlite3
 import threading
@@ -76,13 +77,20 @@ def test_server_killed_mid_session_resumes_without_losing_answers(study):
 
 
 def send_and_hang_up(server, session, path, body, headers):
-    """Send a whole POST over a raw socket and close it without reading: the reply is lost on the way."""
+    """Send a whole POST over a raw socket, wait until the reply has arrived, and close without reading it.
+
+    The reply is lost on the way back, after the server has done the work. Closing right after sending
+    is a different fault (the request is withdrawn): the server may then drop the request unseen, since
+    its HTTP layer stops serving a connection the client has closed.
+    """
     payload = json.dumps(body).encode()
     cookies = "; ".join(f"{c.name}={c.value}" for c in session.cookies)
     head = "".join(f"{k}: {v}\r\n" for k, v in {**headers, "Cookie": cookies, "Content-Type": "application/json",
                                                   "Content-Length": len(payload), "Host": "127.0.0.1"}.items())
     with socket.create_connection(("127.0.0.1", server.port)) as sock:
         sock.sendall(f"POST {path} HTTP/1.1\r\n{head}\r\n".encode() + payload)
+        readable, _, _ = select.select([sock], [], [], 30)
+        assert readable, "the server never replied to the first send"
 
 
 def test_lost_response_is_retried_with_the_same_key_and_stored_once(study):
