@@ -14,6 +14,9 @@ from django.db import connection
 
 from .models import EntryWindow
 
+# The wall clock the windows are counted on; tests pin it so that none straddles a minute boundary.
+clock = time.time
+
 
 def entries_per_minute():
     return int(getattr(settings, "VPL_ENTRY_RATE_PER_MINUTE", os.environ.get("VPL_ENTRY_RATE_PER_MINUTE", 120)))
@@ -50,7 +53,7 @@ def _count_hit(address, minute):
 
 def allow_entry(request, now=None):
     """Count this hit; returns 0 when allowed, else the seconds until the address may try again."""
-    now = time.time() if now is None else now
+    now = clock() if now is None else now
     minute = int(now // 60)
     hits = _count_hit(client_address(request), minute)
     if hits == 1:  # the address's first hit this minute: drop rows of minutes that are over

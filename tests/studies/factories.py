@@ -7,6 +7,7 @@ from stimuli.models import CONDITIONS, Stimulus, StimulusSet
 
 CONDITION_CODES = [code for code, _ in CONDITIONS]
 EMOTIONS = ["neu", "hap", "ang", "sad", "fru"]
+MINUTE_START = 29_000_000 * 60.0  # a fixed clock for the entry limit, so no test straddles a minute boundary
 
 
 def paper_stimulus_dicts(speakers=5, sentences=5, mismatched=True):

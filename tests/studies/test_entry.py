@@ -62,7 +62,7 @@ def test_bad_params_and_unknown_study_answer_4xx(client, small_set):
     assert enter(client, study, "P")[0].status_code == 404
 
 
-def test_rate_limit_per_address(client, small_set, settings):
+def test_rate_limit_per_address(client, small_set, settings, entry_clock):
     settings.VPL_ENTRY_RATE_PER_MINUTE = 3
     study = make_study(small_set)
     codes = [enter(client, study, f"P{i}")[0].status_code for i in range(5)]
@@ -104,7 +104,7 @@ def test_a_study_whose_design_cannot_be_built_is_not_open(client, small_set):
     assert response.status_code == 404 and rater is None and b"not open yet" in response.content
 
 
-def test_rate_limit_behind_a_trusted_proxy_counts_the_forwarded_address(client, small_set, settings):
+def test_rate_limit_behind_a_trusted_proxy_counts_the_forwarded_address(client, small_set, settings, entry_clock):
     settings.VPL_ENTRY_RATE_PER_MINUTE = 1
     settings.VPL_TRUSTED_PROXIES = 1
     study = make_study(small_set)

@@ -10,9 +10,8 @@ from django.urls import reverse
 from evalsite.studies.models import EntryWindow
 from evalsite.studies.ratelimit import allow_entry
 
-from .factories import enter, make_study
+from .factories import MINUTE_START, enter, make_study
 
-MINUTE_START = 29_000_000 * 60.0  # a fixed clock, so no test straddles a minute boundary
 
 
 @pytest.mark.django_db(transaction=True)
@@ -46,12 +45,12 @@ def test_a_new_minute_starts_a_new_count_and_old_rows_go(settings):
     assert list(EntryWindow.objects.values_list("minute", "hits")) == [(int(MINUTE_START // 60) + 1, 1)]
 
 
-def test_a_429_carries_retry_after(client, small_set, settings):
+def test_a_429_carries_retry_after(client, small_set, settings, entry_clock):
     settings.VPL_ENTRY_RATE_PER_MINUTE = 1
     study = make_study(small_set)
     assert enter(client, study, "A")[0].status_code == 302
     refused = enter(other_browser(), study, "B")[0]
-    assert refused.status_code == 429 and 1 <= int(refused["Retry-After"]) <= 60
+    assert refused.status_code == 429 and refused["Retry-After"] == "45"  # the pinned clock is 15 s into its minute
 
 
 def other_browser():
@@ -60,7 +59,7 @@ def other_browser():
     return Client()
 
 
-def test_resumes_by_a_known_rater_are_not_counted(client, small_set, settings):
+def test_resumes_by_a_known_rater_are_not_counted(client, small_set, settings, entry_clock):
     settings.VPL_ENTRY_RATE_PER_MINUTE = 2
     study = make_study(small_set)
     assert enter(client, study, "A")[0].status_code == 302
