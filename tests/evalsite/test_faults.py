@@ -76,6 +76,14 @@ def test_server_killed_mid_session_resumes_without_losing_answers(study):
     assert {t: uuid.UUID(k) for t, k in sent} == stored
 
 
+def raw_post(sock, session, path, body, headers):
+    payload = json.dumps(body).encode()
+    cookies = "; ".join(f"{c.name}={c.value}" for c in session.cookies)
+    head = "".join(f"{k}: {v}\r\n" for k, v in {**headers, "Cookie": cookies, "Content-Type": "application/json",
+                                                  "Content-Length": len(payload), "Host": "127.0.0.1"}.items())
+    sock.sendall(f"POST {path} HTTP/1.1\r\n{head}\r\n".encode() + payload)
+
+
 def send_and_hang_up(server, session, path, body, headers):
     """Send a whole POST over a raw socket, wait until the reply has arrived, and close without reading it.
 
@@ -83,12 +91,8 @@ def send_and_hang_up(server, session, path, body, headers):
     is a different fault (the request is withdrawn): the server may then drop the request unseen, since
     its HTTP layer stops serving a connection the client has closed.
     """
-    payload = json.dumps(body).encode()
-    cookies = "; ".join(f"{c.name}={c.value}" for c in session.cookies)
-    head = "".join(f"{k}: {v}\r\n" for k, v in {**headers, "Cookie": cookies, "Content-Type": "application/json",
-                                                  "Content-Length": len(payload), "Host": "127.0.0.1"}.items())
     with socket.create_connection(("127.0.0.1", server.port)) as sock:
-        sock.sendall(f"POST {path} HTTP/1.1\r\n{head}\r\n".encode() + payload)
+        raw_post(sock, session, path, body, headers)
         readable, _, _ = select.select([sock], [], [], 30)
         assert readable, "the server never replied to the first send"
 
@@ -108,6 +112,23 @@ def test_lost_response_is_retried_with_the_same_key_and_stored_once(study):
             assert reply.status_code == 200, reply.text
     assert Response.objects.filter(trial_id=trial["trial"]).count() == 1
     assert Response.objects.get(trial_id=trial["trial"]).score == pytest.approx(3.21)
+
+
+def test_request_withdrawn_as_sent_then_retried_at_once_is_stored_once(study):
+    # The connection closes as soon as the request is out: the server may drop it unseen or still be storing
+    # it when the retries (same key) arrive; either way one answer is kept, and every retry is acknowledged.
+    with running(server_env()) as server:
+        driver, csrf, trial = first_trial(server, study, "net-2")
+        body = answer_body()
+        headers = {"X-CSRFToken": csrf, "Referer": server.url + "/"}
+        for _ in range(3):
+            with socket.create_connection(("127.0.0.1", server.port)) as sock:
+                raw_post(sock, driver.session, trial["answer_url"], body, headers)
+        codes = [driver.session.post(server.url + trial["answer_url"], json=body, headers=headers, timeout=30).status_code
+                 for _ in range(2)]
+    assert codes[0] in (200, 201) and codes[1] == 200
+    assert Response.objects.filter(trial_id=trial["trial"]).count() == 1
+    assert str(Response.objects.get(trial_id=trial["trial"]).key) == body["key"]
 
 
 def hold_lock(seconds):
