@@ -13,7 +13,6 @@ from evalsite.studies.ratelimit import allow_entry
 from .factories import MINUTE_START, enter, make_study
 
 
-
 @pytest.mark.django_db(transaction=True)
 def test_180_concurrent_hits_let_exactly_120_through(settings):
     settings.VPL_ENTRY_RATE_PER_MINUTE = 120
