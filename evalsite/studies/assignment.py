@@ -178,7 +178,7 @@ def progress(rater):
 MEDIA_COLUMNS = ("stimulus", "left", "right")   # the Trial foreign keys to the stimuli it shows
 
 
-ID, SESSION, KEY, PASSED, FAILED = range(5)   # a list row: the trial's id and session, its response's columns
+ID, SESSION, KEY, PASSED, FAILED = range(5)   # a row (a tuple): the trial's id and session, its response's columns
 
 
 @functools.lru_cache(maxsize=None)
@@ -326,8 +326,8 @@ class RaterTrials:
         return self._row(i)[2] or "video"
 
     def mark_answered(self, i, response):
-        self._rows[i] = (self._rows[i][ID], self._rows[i][SESSION], response.key, response.attention_passed,
-                         response.playback_failed)
+        row = self._rows[i]
+        self._rows[i] = (row[ID], row[SESSION], response.key, response.attention_passed, response.playback_failed)
 
     def next_position(self):
         """As next_trial: the first unanswered trial up to the rater's current session."""
