@@ -213,6 +213,35 @@ def _shift_columns(x):
     return shift
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _mix(row, flat, start, N, n, coef):
+    """row[l] = sum_k coef[k] flat[k N + start + l] for l < n, added in the order k = 0, 1, ..., as the
+    scalar kernels add (so the sums are theirs, bit for bit). Four terms per pass over the row: one pass
+    per term spent most of the recursion's time loading and storing the row and starting short loops."""
+    K = len(coef)
+    if K < 4:
+        row[:] = 0.0
+    k = 0
+    while k + 4 <= K:
+        c0, c1, c2, c3 = coef[k], coef[k + 1], coef[k + 2], coef[k + 3]
+        s0 = flat[k * N + start:k * N + start + n]
+        s1 = flat[(k + 1) * N + start:(k + 1) * N + start + n]
+        s2 = flat[(k + 2) * N + start:(k + 2) * N + start + n]
+        s3 = flat[(k + 3) * N + start:(k + 3) * N + start + n]
+        if k == 0:   # the scalar kernels' sums start from 0.0 too (0.0 + -0.0 is 0.0)
+            for l in range(n):
+                row[l] = 0.0 + s0[l] * c0 + s1[l] * c1 + s2[l] * c2 + s3[l] * c3
+        else:
+            for l in range(n):
+                row[l] = row[l] + s0[l] * c0 + s1[l] * c1 + s2[l] * c2 + s3[l] * c3
+        k += 4
+    while k < K:
+        c, src = coef[k], flat[k * N + start:k * N + start + n]
+        for l in range(n):
+            row[l] += src[l] * c
+        k += 1
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, transmat):
     """Forward (Eqs 4, 6) and backward over the lanes of a LanePlan, each lane in the scalar kernels'
@@ -223,6 +252,7 @@ def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, t
     the compiler vectorises loops over such views, not over slices of 2-D arrays."""
     K, N = obs2.shape
     obs, alpha, weighted, gamma = obs2.ravel(), alpha2.ravel(), weighted2.ravel(), gamma2.ravel()
+    transmat_t = np.ascontiguousarray(transmat.T)
     L = active[0]
     T = len(active)
     scale = np.empty(N)
@@ -246,12 +276,7 @@ def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, t
             p = offsets[t - 1]
             for j in range(K):
                 row = alpha[j * N + o:j * N + o + n]
-                row[:] = 0.0
-                for i in range(K):
-                    a = transmat[i, j]
-                    src = alpha[i * N + p:i * N + p + n]
-                    for l in range(n):
-                        row[l] += src[l] * a
+                _mix(row, alpha, p, N, n, transmat_t[j])
                 orow = obs[j * N + o:j * N + o + n]
                 for l in range(n):
                     row[l] *= orow[l]
@@ -277,17 +302,12 @@ def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, t
                 for l in range(n1):
                     wj[l] = oj[l] * bj[l] * inv[l]
             for i in range(K):
-                row = new[i * L:i * L + n1]
-                row[:] = 0.0
-                for j in range(K):
-                    a = transmat[i, j]
-                    wj = weighted[j * N + o:j * N + o + n1]
-                    for l in range(n1):
-                        row[l] += a * wj[l]
+                _mix(new[i * L:i * L + n1], weighted, o, N, n1, transmat[i])
         # the sequences that end at t start from beta = 1 and have no next frame
-        for k in range(K):
-            new[k * L + n1:k * L + n] = 1.0
-            weighted[k * N + o + n1:k * N + o + n] = 0.0
+        if n1 < n:
+            for k in range(K):
+                new[k * L + n1:k * L + n] = 1.0
+                weighted[k * N + o + n1:k * N + o + n] = 0.0
         beta, new = new, beta
         tot = c[:n]
         tot[:] = 0.0
