@@ -219,8 +219,7 @@ def _mix(row, flat, start, N, n, coef):
     scalar kernels add (so the sums are theirs, bit for bit). Four terms per pass over the row: one pass
     per term spent most of the recursion's time loading and storing the row and starting short loops."""
     K = len(coef)
-    if K < 4:
-        row[:] = 0.0
+    row[:] = 0.0
     k = 0
     while k + 4 <= K:
         c0, c1, c2, c3 = coef[k], coef[k + 1], coef[k + 2], coef[k + 3]
@@ -228,12 +227,8 @@ def _mix(row, flat, start, N, n, coef):
         s1 = flat[(k + 1) * N + start:(k + 1) * N + start + n]
         s2 = flat[(k + 2) * N + start:(k + 2) * N + start + n]
         s3 = flat[(k + 3) * N + start:(k + 3) * N + start + n]
-        if k == 0:   # the scalar kernels' sums start from 0.0 too (0.0 + -0.0 is 0.0)
-            for l in range(n):
-                row[l] = 0.0 + s0[l] * c0 + s1[l] * c1 + s2[l] * c2 + s3[l] * c3
-        else:
-            for l in range(n):
-                row[l] = row[l] + s0[l] * c0 + s1[l] * c1 + s2[l] * c2 + s3[l] * c3
+        for l in range(n):
+            row[l] = row[l] + s0[l] * c0 + s1[l] * c1 + s2[l] * c2 + s3[l] * c3
         k += 4
     while k < K:
         c, src = coef[k], flat[k * N + start:k * N + start + n]
