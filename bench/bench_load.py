@@ -7,9 +7,9 @@ preference study (SYNTHETIC stimulus set of 60 kB files), and these phases:
   1. server CPU per request: the server processes' CPU time (main process, workers and reaped workers, from
      /proc) over a run of one endpoint, divided by its requests: the trial page, the answer submit, the
      media request, and the framework's floor measured the same way: a bare view returning a constant and
-     a bare view doing one INSERT (evalsite/bench_views.py, mounted only with VPL_BENCH_VIEWS=1); the
-     floors run before and after the endpoints, the endpoints in two rounds, and each figure is the lower
-     of its two runs;
+     a bare view doing one INSERT (evalsite/bench_views.py, mounted only with VPL_BENCH_VIEWS=1), in four
+     rounds of the floors then the endpoints; each figure is its lowest round, and each endpoint's ratio
+     to the one-INSERT floor is the median over rounds of its ratio to the floor of its own round;
   2. closed loop: --closed raters answer --closed-trials trials each as fast as the server replies;
   3. paced: --paced raters spend --think s (x U(0.5, 1.5)) on each of --paced-trials trials, arriving
      spread over one think time; latency percentiles of the trial page and the submit;
@@ -43,7 +43,8 @@ TARGET_PAGE_SUBMIT_CPU_MS = 2.5
 TARGET_FLOOR_RATIO = 2.0
 TARGET_P95_SUBMIT_MS = 50.0
 TARGET_THROUGHPUT_X = 5.0
-ENDPOINT_ROUNDS = 2
+ENDPOINT_ROUNDS = 4
+ENDPOINTS = ("page", "submit", "media")
 ISSUE_THROUGHPUT_RPS = 154.0
 BASELINE_COMMIT = "3378ccc"   # main when issue 14 was filed
 CSRF_COOKIE = re.compile(r"csrftoken=([A-Za-z0-9]+)")
@@ -305,7 +306,7 @@ def child(args):
     Rater.objects.filter(study=study).update(state=TRIALS, consented_at=timezone.now())
     media = [reverse("stimulus_media", args=[sid]) for sid in Stimulus.objects.values_list("id", flat=True)]
     order = {}
-    for token, trial_id in Trial.objects.filter(rater__token__in=tokens["cpu"]).order_by("index").values_list(
+    for token, trial_id in Trial.objects.filter(rater__token__in=tokens["cpu"], session=1).order_by("index").values_list(
             "rater__token", "id"):
         order.setdefault(token, []).append(trial_id)
     rec = Recorder()
@@ -353,31 +354,33 @@ def child(args):
             return job
 
         n = args.requests
-        cpu = {}
-        # the floors before and after the endpoints: on a shared machine one run of 400 varies
-        floors = [(cpu_phase(pid, server.port, [get("/bench/constant")] * (n // 2)),
-                   cpu_phase(pid, server.port, [get(f"/bench/insert/{study.pk}")] * (n // 2)))]
         per_rater = -(-n // len(tokens["cpu"]))
-        # Two rounds of the endpoints, each taken as the lower of the two as the floors are (a shared
-        # machine only ever adds time): round r answers each rater's trials r * per_rater onwards.
+        first_session = min(len(trial_ids) for trial_ids in order.values())
+        if per_rater * ENDPOINT_ROUNDS > first_session:
+            raise SystemExit(f"--cpu-raters {len(tokens['cpu'])}: {ENDPOINT_ROUNDS} rounds of {per_rater} answers "
+                             f"each need {per_rater * ENDPOINT_ROUNDS} trials a rater, the study has {first_session}")
+        # Rounds of floors and endpoints back to back, so that each endpoint's ratio is taken against the
+        # floor measured seconds before it: a shared machine's speed drifts over a run by more than the
+        # endpoints differ (the floors moved 1.3-2.4 ms between runs). Round r answers each rater's trials
+        # r * per_rater onwards, in order, interleaved across raters.
         rounds = []
         for r in range(ENDPOINT_ROUNDS):
-            spent = {"page": cpu_phase(pid, server.port, [get(f"/r/{tokens['cpu'][i % len(tokens['cpu'])]}/")
-                                                          for i in range(n)])}
-            # each rater's trials in order: rater i's j-th answer, interleaved across raters
+            spent = {"floor_constant": cpu_phase(pid, server.port, [get("/bench/constant")] * (n // 2)),
+                     "floor_insert": cpu_phase(pid, server.port, [get(f"/bench/insert/{study.pk}")] * (n // 2))}
+            spent["page"] = cpu_phase(pid, server.port, [get(f"/r/{tokens['cpu'][i % len(tokens['cpu'])]}/")
+                                                         for i in range(n)])
             jobs = [submit(t, order[t][j]) for j in range(r * per_rater, (r + 1) * per_rater)
                     for t in tokens["cpu"]][:n]
             spent["submit"] = cpu_phase(pid, server.port, jobs, threads=min(4, len(tokens["cpu"])))
             spent["media"] = cpu_phase(pid, server.port, [get(media[i % len(media)], {"Range": "bytes=0-"})
                                                           for i in range(n)])
             rounds.append(spent)
-        cpu.update({kind: min(spent[kind] for spent in rounds) for kind in ("page", "submit", "media")})
-        cpu["endpoint_runs"] = rounds
-        floors.append((cpu_phase(pid, server.port, [get("/bench/constant")] * (n // 2)),
-                       cpu_phase(pid, server.port, [get(f"/bench/insert/{study.pk}")] * (n // 2))))
-        # the less disturbed of the two runs (a shared machine only ever adds time)
-        cpu["floor_constant"], cpu["floor_insert"] = (float(np.min(f)) for f in zip(*floors))
-        cpu["floor_runs"] = floors
+        # the least disturbed round for each figure (a shared machine only ever adds time), and each
+        # endpoint's ratio to its own round's floor, the median over rounds
+        cpu = {kind: min(spent[kind] for spent in rounds) for kind in rounds[0]}
+        cpu.update({f"{kind}_ratio": float(np.median([spent[kind] / spent["floor_insert"] for spent in rounds]))
+                    for kind in ENDPOINTS})
+        cpu["rounds"] = rounds
         result["cpu_ms"] = cpu
 
         result["closed"] = rater_loop(pid, server.port, tokens["closed"], args.closed_trials, 0.0, args.seed, rec)
@@ -482,16 +485,21 @@ def run_baseline(commit, db, args):
 
 def report(r, args):
     cpu = r["cpu_ms"]
-    insert = cpu["floor_insert"]
-    print(f"\n{r['db']}: server CPU per request (the server processes' CPU time / requests, {args.requests} each)")
-    runs = "; ".join(f"{c:.2f}/{i:.2f}" for c, i in cpu["floor_runs"])
-    print(f"  floor: constant view {cpu['floor_constant']:.2f} ms, one-INSERT view {insert:.2f} ms "
-          f"(the lower of a run before and after the endpoints: {runs})")
-    for kind in ("page", "submit", "media"):
+    rounds = cpu["rounds"]
+
+    def runs(kind):
+        return "/".join(f"{spent[kind]:.2f}" for spent in rounds)
+
+    print(f"\n{r['db']}: server CPU per request (the server processes' CPU time / requests, {args.requests} each "
+          f"endpoint, {args.requests // 2} each floor, in {len(rounds)} rounds of floors then endpoints)")
+    print(f"  floor: constant view {cpu['floor_constant']:.2f} ms, one-INSERT view {cpu['floor_insert']:.2f} ms "
+          f"(the lowest round; rounds {runs('floor_constant')} and {runs('floor_insert')})")
+    for kind in ENDPOINTS:
         target = f", target <= {TARGET_PAGE_SUBMIT_CPU_MS} ms" if kind != "media" else ""
-        runs = "/".join(f"{spent[kind]:.2f}" for spent in cpu["endpoint_runs"])
-        print(f"  {kind:<7}{cpu[kind]:>6.2f} ms = {cpu[kind] / insert:.2f}x the one-INSERT floor "
-              f"(target <= {TARGET_FLOOR_RATIO:g}x){target}; the lower of {runs}")
+        ratios = "/".join(f"{spent[kind] / spent['floor_insert']:.2f}" for spent in rounds)
+        print(f"  {kind:<7}{cpu[kind]:>6.2f} ms{target} (the lowest round; rounds {runs(kind)}); "
+              f"{cpu[kind + '_ratio']:.2f}x the one-INSERT floor of its own round, the median of {ratios} "
+              f"(target <= {TARGET_FLOOR_RATIO:g}x)")
     for phase in ("closed", "paced"):
         p = r[phase]
         pace = f"{p['think_s']:g} s per trial" if p["think_s"] else "closed loop"
@@ -512,7 +520,7 @@ def main():
     parser.add_argument("--workers", type=int, default=3, help="server workers (granian: 2 threads each; the baseline's gunicorn: 4)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--requests", type=int, default=400, help="requests per endpoint in the CPU phase")
-    parser.add_argument("--cpu-raters", type=int, default=40,
+    parser.add_argument("--cpu-raters", type=int, default=80,
                         help="raters whose pages and answers the CPU phase measures (each answers "
                              "requests / cpu-raters trials per round, within its first session)")
     parser.add_argument("--closed", type=int, default=60, help="raters in the closed loop")
