@@ -19,15 +19,17 @@ from synthesis.io import atomic_write
 from . import media
 from .manifest import read_manifest
 from .models import Stimulus, StimulusSet
+from .names import set_name_problem
 from .register import (container_of, file_sha256, masters_root, pad_items, register_stimulus, remove_partials,
                        reserve_ids, set_lock)
+from .usage import set_users
 
 logger = logging.getLogger("stimuli")
 IMPORTED = "import"
 
 
 class ImportError_(RuntimeError):
-    """The import cannot start (the set belongs to a build); the message says why."""
+    """The import cannot start (a bad set name, or the set belongs to a build); the message says why."""
 
 
 @dataclass
@@ -59,6 +61,9 @@ def is_intact(row):
 def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, progress=None) -> ImportResult:
     """Import every file of the manifest into ``set_name``; raises ManifestError before touching anything
     when the manifest itself is at fault. Files that cannot be used are listed in ``result.failed``."""
+    problem = set_name_problem(set_name)
+    if problem:
+        raise ImportError_(f"--set: {problem}")
     entries = read_manifest(manifest_path)
     with set_lock(set_name):
         stim_set = open_import_set(set_name)
@@ -66,11 +71,18 @@ def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, pro
         ids = reserve_ids(stim_set, [e.key for e in entries])
         remove_partials(ids.values())
         rows = {r.key: r for r in Stimulus.objects.filter(stimulus_set=stim_set)}
+        users = set_users(stim_set)
         todo = []
         for entry in entries:
             row = rows.get(entry.key)
             checksum = file_sha256(entry.path)
-            if row is not None and row.source_checksum != checksum:
+            if row is None and users:
+                # A new stimulus would change what later raters are shown (and re-pad its item's files)
+                # under a design whose hash says nothing changed.
+                result.failed.append(f"{entry.where()}: item {entry.item!r} condition {entry.condition!r} is new, "
+                                     f"but {', '.join(users)} already has raters on set {set_name!r}; a set's "
+                                     "stimuli never change under a study (import into a new --set)")
+            elif row is not None and row.source_checksum != checksum:
                 result.failed.append(f"{entry.where()}: item {entry.item!r} condition {entry.condition!r} was "
                                      "imported from a different file; a set's media never change under a study "
                                      "(import into a new --set)")

@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 
 import yaml
 
+from stimuli.names import set_name_problem
+
 from .kinds import OptionError, get_kind, kind_names
 
 TOP_KEYS = ("study", "title", "kind", "design", "texts", "recruitment")
@@ -198,6 +200,8 @@ def validate(data: dict, lines: dict[str, int], source: str = "study file") -> S
     stimulus_set = design.get("stimulus_set")
     if not isinstance(stimulus_set, str) or not stimulus_set:
         problem("design.stimulus_set", "the name of the stimulus set (import_stimuli --set NAME) is required")
+    elif set_name_problem(stimulus_set):
+        problem("design.stimulus_set", set_name_problem(stimulus_set))
     seed = design.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         problem("design.seed", f"must be a whole number 0..2^63-1, got {seed!r}")

@@ -262,6 +262,31 @@ def test_a_changed_source_under_the_same_item_and_condition_is_refused(media_roo
     assert {k: s.checksum for k, s in import_kept(first)} == {k: s.checksum for k, s in first.items()}
 
 
+def test_a_set_with_raters_on_it_takes_no_new_stimuli_but_keeps_and_repairs_its_own(media_root, speech_set, tmp_path):
+    # Raters admitted later would otherwise be shown the new item, and the item's files re-padded, under a
+    # study whose design hash says nothing changed.
+    from evalsite.studies.assignment import admit
+    from tests.studies.factories import make_study
+
+    manifest, rows = speech_set
+    import_(manifest)
+    study = make_study(StimulusSet.objects.get(name="mine"), kind="rating", slug="voices", practice=0)
+    new = make_speech(tmp_path / "new.wav", SENTENCES["s1"] + " More words.", speed=100)
+    extra = write_csv(tmp_path / "extra.csv", [(str(new), "slowest", "s1", "en-100")])
+    import_(extra)  # no raters yet: the study's design can still change
+    assert Stimulus.objects.filter(stimulus_set__name="mine").count() == len(rows) + 1
+    admit(study, "prolific:p1")
+    files = {p: p.read_bytes() for p in (media_root / "stimuli").rglob("*") if p.is_file()}
+    newer = write_csv(tmp_path / "newer.csv", [(str(new), "slowest", "s2", "en-100")])
+    with pytest.raises(CommandError, match=r"line 2 .*item 's2' condition 'slowest' is new, but study voices "
+                                           r"already has raters on set 'mine'"):
+        import_(newer)
+    assert Stimulus.objects.filter(stimulus_set__name="mine").count() == len(rows) + 1
+    assert {p: p.read_bytes() for p in (media_root / "stimuli").rglob("*") if p.is_file()} == files
+    checksums = dict(Stimulus.objects.filter(stimulus_set__name="mine").values_list("key", "checksum"))
+    assert {k: s.checksum for k, s in import_(manifest).items()} == checksums  # its own files: kept as they are
+
+
 def import_kept(first):
     return [(s.key, s) for s in Stimulus.objects.filter(pk__in=[s.pk for s in first.values()])]
 

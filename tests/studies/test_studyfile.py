@@ -50,6 +50,19 @@ def test_minimal_file_fills_every_default_and_keeps_the_conditions_in_order():
     (("kind: rating", "kind: ratings"), "kind", 3, "must be one of"),
     (("  stimulus_set: voices\n", ""), "design.stimulus_set", 4, "is required"),
     (("  rating:", "  preference:"), "design.preference", 11, "unknown key (this study's kind is rating)"),
+    # the set's name becomes file names and URL parts (the upload once wrote ../../x.json outside MEDIA_ROOT)
+    (("stimulus_set: voices", "stimulus_set: ../../../tmp/escaped"), "design.stimulus_set", 5, "not a stimulus set name"),
+    (("stimulus_set: voices", "stimulus_set: My Voices"), "design.stimulus_set", 5, "lower-case letters"),
+    (("stimulus_set: voices", "stimulus_set: " + "v" * 51), "design.stimulus_set", 5, "1-50 lower-case"),
+    # bounded so that the slot's timedelta (and anything else computed from them) cannot overflow
+    (("  rating:", "  rating:\n    stimuli_per_rater: 100001"), "design.rating.stimuli_per_rater", 12, "0..100000"),
+    (("design:", "recruitment: {abandon_minutes: 1000000000000}\ndesign:"), "recruitment.abandon_minutes", 4,
+     "0..525600"),
+    # max - min overflowing to inf, or a slider of more positions than a float step can tell apart
+    (("{min: 1, max: 5, step: 1,", "{min: -1.0e+308, max: 1.0e+308, step: 1,"), "design.rating.scale.min", 12,
+     "must be in -1000000000.0..1000000000.0"),
+    (("{min: 1, max: 5, step: 1,", "{min: 0, max: 100, step: 0.00001,"), "design.rating.scale.step", 12,
+     "more than 1,000,000 positions"),
 ])
 def test_errors_name_the_key_and_its_line(edit, key, line, message):
     found = problems(MINIMAL.replace(*edit))

@@ -64,7 +64,7 @@ def test_problems_are_shown_under_the_line_they_refer_to(client, small_set):
                       r'<tr class="message"><td></td><td>&uarr; (.*?)</td></tr>', page)
     assert rows == [
         ("9", "    - [original, original]", "design.preference.pairs[0]: must be two different condition names, got [&#x27;original&#x27;, &#x27;original&#x27;]"),
-        ("10", "    sentences: -1", "design.preference.sentences: must be a whole number &gt;= 0, got -1"),
+        ("10", "    sentences: -1", "design.preference.sentences: must be a whole number 0..100000, got -1"),
     ]
     assert not Study.objects.exists()
 
@@ -126,3 +126,22 @@ def test_a_bad_manifest_line_is_named_and_no_study_is_made(client, db, settings,
     assert "the manifest could not be imported:" in page and "line 2" in page and "item" in page
     assert "/tmp/" not in page  # the server's upload folder is not shown
     assert not Study.objects.exists()
+
+
+def test_a_set_name_that_is_not_a_slug_is_refused_before_any_file_is_written(client, db, settings, tmp_path):
+    # It once wrote <name>.json outside MEDIA_ROOT, then stored a set whose name broke every research page.
+    from stimuli.models import StimulusSet
+
+    settings.MEDIA_ROOT, settings.STIMULI_ROOT = tmp_path / "media", tmp_path / "served"
+    before = set(tmp_path.rglob("*"))
+    staff(client)
+    for name in ("../../escaped", "a/b", "My Voices", "v" * 300):
+        text = FILE.replace("stimulus_set: small", f"stimulus_set: '{name}'")
+        response = client.post(reverse("study_upload"), {
+            "study_file": SimpleUploadedFile("study.yaml", text.encode()),
+            "manifest": SimpleUploadedFile("manifest.csv", b"file,condition,item\nx.wav,low,i1\n"),
+            "media": [SimpleUploadedFile("x.wav", b"RIFF")]})
+        assert response.status_code == 400, name
+        assert "design.stimulus_set" in response.content.decode() and "not a stimulus set name" in response.content.decode()
+    assert not StimulusSet.objects.exists() and not Study.objects.exists()
+    assert set(tmp_path.rglob("*")) == before and not (tmp_path.parent / "escaped.json").exists()

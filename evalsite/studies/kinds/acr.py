@@ -3,7 +3,7 @@
 Excellent 5, Good 4, Fair 3, Poor 2, Bad 1 (P.808 Table 1 / P.910 ACR). The trial lists are the rating
 kind's (same seeded draw, practice, checks); only the answer is a category instead of a slider position.
 """
-from .base import Option, OptionError, integer, number
+from .base import MAX_COUNT, Option, OptionError, integer, number
 from ._labels import text_list, text_or_map
 from .rating import RatingKind, stimulus_item
 
@@ -16,7 +16,7 @@ class AcrKind(RatingKind):
     label = "ACR (five categories, ITU-T P.808/P.910)"
     template = "studies/acr_trial.html"
     options = [
-        Option("stimuli_per_rater", "design.acr", 0, integer(0), "stimuli each rater rates (0: all)"),
+        Option("stimuli_per_rater", "design.acr", 0, integer(0, MAX_COUNT), "stimuli each rater rates (0: all)"),
         Option("repeat_tolerance", "design.acr", 1.0, number(0, 4), "a repeat passes within this many categories"),
         Option("question", "design.acr", "How would you rate the overall quality of this video?", text_or_map(300)),
         Option("labels", "design.acr", ACR_LABELS, text_list(5), "the five categories, Excellent (5) first"),

@@ -54,11 +54,17 @@ def is_number(value) -> bool:
 # --- value checkers: each returns the normalised value or raises OptionError naming the key --------
 
 
-def integer(low: int = 0, high: int | None = None):
+# Counts in a design (stimuli or pages per rater, sentences, a quota): far above any study's, low enough
+# that nothing computed from them (timedeltas, ranges, allocations) can overflow.
+MAX_COUNT = 100_000
+MINUTES_A_YEAR = 365 * 24 * 60
+
+
+def integer(low: int, high: int):
+    """Bounded on both sides, always: an unbounded option reaches timedelta() or range() some day."""
     def check(key, value):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low or (high is not None and value > high):
-            bound = f"{low}..{high}" if high is not None else f">= {low}"
-            raise OptionError(key, f"must be a whole number {bound}, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise OptionError(key, f"must be a whole number {low}..{high}, got {value!r}")
         return value
     return check
 
@@ -226,8 +232,8 @@ COMMON_OPTIONS = [
            "how much sooner than the video(s) last an answer may come"),
     Option("questionnaires", "design", {}, questionnaires, "pages before (pre) and after (post) the trials"),
     Option("language", "texts", "", language_code, "language of the rater pages; empty: the browser's"),
-    Option("quota", "recruitment", 0, integer(0), "most raters holding a slot at once (0: no limit)"),
-    Option("abandon_minutes", "recruitment", 120, integer(0), "a silent rater frees the slot after this long"),
+    Option("quota", "recruitment", 0, integer(0, MAX_COUNT), "most raters holding a slot at once (0: no limit)"),
+    Option("abandon_minutes", "recruitment", 120, integer(0, MINUTES_A_YEAR), "a silent rater frees the slot after this long"),
     Option("open_entry", "recruitment", False, boolean, "a bare link admits a new rater"),
     Option("completion_url", "recruitment", "", url, "where a finished rater is sent (with the code)"),
     # Checked together with the completion code by recruitment.check_recruitment.

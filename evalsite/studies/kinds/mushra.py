@@ -14,7 +14,7 @@ with the trial (``Trial.stimuli``), so the export and a rebuild show exactly wha
 Post-screening (BS.1534-3 Sec. 4.1.2): a rater who rates the hidden reference below 90 on more than 15%
 of the items is excluded (evalsite/analysis/mushra.py); both thresholds are options (``screening``).
 """
-from .base import COMMON_OPTIONS, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, one_of
+from .base import COMMON_OPTIONS, MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, one_of
 from ._labels import text_list, text_or_map
 from .rating import stimulus_item
 
@@ -64,7 +64,7 @@ class MushraKind(StudyKind):
     label = "MUSHRA (multi-stimulus with hidden reference and anchors, ITU-R BS.1534)"
     template = "studies/mushra_trial.html"
     options = [
-        Option("items_per_rater", "design.mushra", 0, integer(0), "pages (items) each rater rates (0: all)"),
+        Option("items_per_rater", "design.mushra", 0, integer(0, MAX_COUNT), "pages (items) each rater rates (0: all)"),
         Option("layout", "design.mushra", "switch", one_of(*LAYOUTS),
                "switch: one player, buttons switch at the same time position; side_by_side: all videos shown (HEMVIP)"),
         Option("question", "design.mushra", "Rate each video against the reference.", text_or_map(300)),

@@ -1,7 +1,7 @@
 """Preference: two stimuli of one item side by side, a forced choice (the paper's Sec. VI-C, Fig. 7b)."""
 import numpy as np
 
-from .base import Option, OptionError, StudyKind, TrialSpec, boolean, integer, localized_text, one_of
+from .base import MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, boolean, integer, localized_text, one_of
 from .rating import stimulus_item
 
 PAPER_PAIRS = [["jdbn3", "separate"], ["original", "separate"], ["original", "jdbn3"]]
@@ -24,7 +24,7 @@ def pair_design_options(section: str) -> list[Option]:
     """The options of every A/B kind's design: which pairs, on how many items, and left/right balance."""
     return [
         Option("pairs", section, PAPER_PAIRS, pair_list, "condition pairs compared on each item"),
-        Option("sentences", section, 25, integer(0),
+        Option("sentences", section, 25, integer(0, MAX_COUNT),
                "items drawn from the study seed, the same for every rater (0: all)"),
         Option("balance", section, "counterbalanced", one_of("counterbalanced", "random", "fixed"),
                "left/right: mirrored per couple of raters, a coin per trial, or first condition left"),

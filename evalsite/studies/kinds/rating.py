@@ -1,8 +1,12 @@
 """Rating: one stimulus per page, one slider (the paper's naturalness study, Sec. VI-C, Fig. 7a)."""
 
-from .base import Option, OptionError, StudyKind, TrialSpec, integer, is_number, localized_text, number
+from .base import MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, localized_text, number
 
 SCALE_KEYS = ("min", "max", "step", "labels", "ticks")
+# A slider's ends and resolution: wide enough for any published scale (MUSHRA's 0-100, a 0.01 step on
+# 0-5), bounded so max - min and the positions between them stay ordinary floats.
+MAX_SCALE_END = 1e9
+MAX_SCALE_STEPS = 1_000_000
 DEFAULT_SCALE = {"min": 0.0, "max": 5.0, "step": 0.01, "labels": ["less natural", "more natural"], "ticks": []}
 
 
@@ -14,11 +18,15 @@ def scale(key, value):
     if unknown:
         raise OptionError(f"{key}.{unknown[0]}", f"unknown scale field; known: {', '.join(SCALE_KEYS)}")
     merged = {**DEFAULT_SCALE, **value}
-    out = {name: number()(f"{key}.{name}", merged[name]) for name in ("min", "max", "step")}
+    out = {name: number(-MAX_SCALE_END, MAX_SCALE_END)(f"{key}.{name}", merged[name]) for name in ("min", "max")}
+    out["step"] = number()(f"{key}.step", merged["step"])
     if out["min"] >= out["max"]:
         raise OptionError(f"{key}.max", f"must be above min ({out['min']:g}), got {out['max']:g}")
     if not 0 < out["step"] <= out["max"] - out["min"]:
         raise OptionError(f"{key}.step", f"must be above 0 and at most max - min, got {out['step']:g}")
+    if (out["max"] - out["min"]) / out["step"] > MAX_SCALE_STEPS:
+        raise OptionError(f"{key}.step", f"gives more than {MAX_SCALE_STEPS:,} positions from min to max, "
+                                         f"got {out['step']:g}")
     labels = merged["labels"]
     if not (isinstance(labels, list) and len(labels) == 2):
         raise OptionError(f"{key}.labels", "must be two texts: the low end's label, then the high end's")
@@ -36,7 +44,7 @@ class RatingKind(StudyKind):
     label = "Rating (slider)"
     template = "studies/rating_trial.html"
     options = [
-        Option("stimuli_per_rater", "design.rating", 0, integer(0), "stimuli each rater rates (0: all)"),
+        Option("stimuli_per_rater", "design.rating", 0, integer(0, MAX_COUNT), "stimuli each rater rates (0: all)"),
         Option("repeat_tolerance", "design.rating", 1.0, number(0), "a repeat passes within this distance"),
         Option("question", "design.rating", "How natural does the behaviour look?", localized_text(300, allow_empty=False)),
         Option("scale", "design.rating", DEFAULT_SCALE, scale),

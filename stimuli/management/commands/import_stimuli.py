@@ -19,11 +19,7 @@ class Command(BaseCommand):
                                  "and items that mix formats to one")
 
     def handle(self, *args, **opts):
-        from django.utils.text import slugify
-
         name = opts["set_name"]
-        if slugify(name) != name:
-            raise CommandError(f"--set {name!r}: use letters, digits, '-' and '_' only (e.g. {slugify(name)!r})")
         verbose = opts["verbosity"] > 1
         try:
             result = import_stimuli(opts["manifest"], name, transcode=opts["transcode"],
