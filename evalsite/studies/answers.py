@@ -56,7 +56,18 @@ def _scalar_ok(value):
         return abs(value) <= MAX_RESPONSE_TIME_MS * 1000
     if isinstance(value, float):
         return math.isfinite(value) and abs(value) <= MAX_RESPONSE_TIME_MS * 1000
-    return isinstance(value, str) and len(value) <= MAX_EVENT_STRING_CHARS and "\x00" not in value
+    return isinstance(value, str) and len(value) <= MAX_EVENT_STRING_CHARS and _storable(value)
+
+
+def _storable(text):
+    """PostgreSQL's jsonb takes neither NUL nor a lone surrogate (JSON's "\\ud800", which is no character)."""
+    if "\x00" in text:
+        return False
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def _clean_log(log):
@@ -69,9 +80,10 @@ def _clean_log(log):
             raise AnswerError(400, f"log[{i}]: must be an object of at most {MAX_EVENT_KEYS} fields")
         for name, value in event.items():
             # PostgreSQL's jsonb cannot store NUL characters, in keys or values.
-            if len(name) > MAX_EVENT_KEY_CHARS or "\x00" in name or not _scalar_ok(value):
-                raise AnswerError(400, f"log[{i}].{name[:MAX_EVENT_KEY_CHARS]}: must be a short string, "
-                                       "a number or true/false, without NUL characters")
+            if len(name) > MAX_EVENT_KEY_CHARS or not _storable(name) or not _scalar_ok(value):
+                shown = name[:MAX_EVENT_KEY_CHARS].encode("utf-8", "backslashreplace").decode("utf-8")
+                raise AnswerError(400, f"log[{i}].{shown}: must be a short string, a number or true/false, "
+                                       "without NUL characters or lone surrogates")
         size = len(json.dumps(event))
         if size > MAX_EVENT_BYTES:
             raise AnswerError(400, f"log[{i}]: {size} bytes, at most {MAX_EVENT_BYTES} allowed per event")
@@ -131,6 +143,15 @@ def response_json(response):
             "side": response.side, "playback_failed": response.playback_failed}
 
 
+def _same_key(stored, payload):
+    """Whether ``payload`` is a retry of the stored answer: the same key, however the UUID is spelled
+    (upper case, braces, urn:uuid:, as _clean accepts it)."""
+    try:
+        return isinstance(payload, dict) and uuid.UUID(str(payload.get("key", ""))) == stored.key
+    except ValueError:
+        return False
+
+
 def submit(rater_token, trial_id, payload):
     """Store the answer once and advance the rater; returns (status, body) for the JSON reply."""
     try:
@@ -140,7 +161,7 @@ def submit(rater_token, trial_id, payload):
         stored = Response.objects.filter(trial_id=trial_id, trial__rater__token=rater_token).first()
         if stored is None:
             raise AnswerError(409, "this idempotency key was already used for another trial") from None
-        if str(stored.key) != str(payload.get("key")):
+        if not _same_key(stored, payload):
             raise AnswerError(409, ANSWERED_ELSEWHERE, "answered_elsewhere") from None
         return 200, response_json(stored)
 
@@ -158,7 +179,7 @@ def _submit(rater_token, trial_id, payload):
             raise AnswerError(404, "no such trial for this rater")
         if trials.answered(position):
             stored = Response.objects.get(trial_id=trial_id)
-            if isinstance(payload, dict) and str(stored.key) == str(payload.get("key")):
+            if _same_key(stored, payload):
                 return 200, response_json(stored)
             raise AnswerError(409, ANSWERED_ELSEWHERE, "answered_elsewhere")
         if rater.state != TRIALS:

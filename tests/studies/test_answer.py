@@ -40,6 +40,19 @@ def test_repeated_submit_returns_the_stored_answer_and_stores_nothing_new(client
     assert Response.objects.filter(trial=trial).count() == 1
 
 
+def test_a_retry_is_recognised_however_its_uuid_key_is_spelled(client, rating_rater):
+    # The key is parsed as a UUID, so upper case, braces, urn:uuid: and bare hex are one key: a retry in
+    # another spelling is the same answer (200), not "answered in another tab" (409).
+    trial = next_trial(rating_rater)
+    key = uuid.uuid4()
+    assert answer(client, trial, str(key).upper(), score=1.0).status_code == 201
+    for spelling in (str(key).upper(), str(key), "{%s}" % key, key.urn, key.hex):
+        again = answer(client, trial, spelling, score=4.0)
+        assert again.status_code == 200 and again.json()["key"] == str(key), spelling
+    assert answer(client, trial, uuid.uuid4(), score=4.0).status_code == 409
+    assert Response.objects.filter(trial=trial).count() == 1
+
+
 def test_already_answered_trial_with_another_key_is_409(client, rating_rater):
     trial = next_trial(rating_rater)
     answer(client, trial, score=1.0)

@@ -71,6 +71,18 @@ def test_bad_answer_bodies_answer_4xx_and_store_nothing(client, rater):
     assert not Response.objects.filter(trial=trial, playback_failed=False).exists()
 
 
+def test_lone_surrogates_in_the_log_are_refused_naming_the_event(client, rater):
+    # JSON can spell half a UTF-16 pair ("\\ud800"); PostgreSQL's jsonb refuses it, so it once gave a 500.
+    trial = next_trial(rater)
+    url = reverse("rater_answer", args=[rater.token, trial.pk])
+    for log in ([{"type": "play", "video": "\ud800", "t": 0}], [{"\udfff": 1}], [{}, {"m": "ok \udbff"}]):
+        r = client.post(url, json.dumps({"key": str(uuid.uuid4()), "played_to_end": True, "score": 2, "log": log}),
+                        content_type="application/json")
+        assert r.status_code == 400 and "lone surrogates" in r.json()["error"], (log, r.content)
+        assert r.json()["error"].startswith(f"log[{len(log) - 1}].")
+    assert not Response.objects.filter(trial=trial).exists()
+
+
 def test_csrf_failure_and_errors_show_no_stack_trace(small_set, settings):
     settings.DEBUG = False
     browser = Client(enforce_csrf_checks=True)
