@@ -279,8 +279,10 @@ class IemocapCorpus:
             # Only the dialog files themselves: Categorical/ and Attribute/ hold per-evaluator files,
             # and macOS copies add "._<name>" resource files, which the "Ses*" pattern leaves out.
             for emo_file in sorted(emo_dir.glob("Ses*.txt")):
-                if not DIALOG_RE.match(emo_file.stem) or not emo_file.is_file():
+                if not DIALOG_RE.match(emo_file.stem):
                     continue
+                if not emo_file.is_file():
+                    raise CorpusFormatError(f"{emo_file}: not a file (a dialog's emotion labels are a text file)")
                 transcript_file = session_dir / "dialog" / "transcriptions" / emo_file.name
                 transcripts = _read_transcripts(transcript_file, self.problems)
                 for fields in _read_emo_evaluation(emo_file, session):
@@ -321,10 +323,14 @@ class IemocapCorpus:
 
 
 def _read_emo_evaluation(path, session):
-    """Yield dicts (id, emotion, start, end, vad) from an EmoEvaluation file; lines starting '[' must be turn lines."""
-    for lineno, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+    """Yield dicts (id, emotion, start, end, vad) from an EmoEvaluation file; lines starting '[' must be turn
+    lines, and there must be one: a dialog file without turns would drop the dialog unannounced."""
+    turns = 0
+    # utf-8-sig: a byte-order mark (an editor's) would hide a first line's '['
+    for lineno, line in enumerate(path.read_text(encoding="utf-8-sig", errors="replace").splitlines(), 1):
         if not line.startswith("["):
             continue
+        turns += 1
         match = EMO_LINE_RE.match(line)
         if not match:
             raise CorpusFormatError(
@@ -343,8 +349,13 @@ def _read_emo_evaluation(path, session):
         start, end = float(match["start"]), float(match["end"])
         if end <= start:
             raise CorpusFormatError(f"{path}:{lineno}: turn ends ({end}) before it starts ({start})")
-        yield {"id": utt_id, "emotion": emotion, "start": start, "end": end,
-               "vad": (float(match["v"]), float(match["a"]), float(match["d"]))}
+        vad = (float(match["v"]), float(match["a"]), float(match["d"]))
+        if not all(np.isfinite(vad)) or not np.isfinite(end):
+            raise CorpusFormatError(f"{path}:{lineno}: a time or a [V, A, D] value is out of range: {line[:80]!r}")
+        yield {"id": utt_id, "emotion": emotion, "start": start, "end": end, "vad": vad}
+    if not turns:
+        raise CorpusFormatError(f"{path}: no turn lines ('[start - end]<TAB>utterance<TAB>emotion<TAB>[V, A, D]'); "
+                                "a dialog's EmoEvaluation file lists its turns")
 
 
 def _read_transcripts(path, problems):
@@ -354,8 +365,10 @@ def _read_transcripts(path, problems):
     utterance is an error."""
     if not path.exists():
         return {}
+    if not path.is_file():
+        raise CorpusFormatError(f"{path}: not a file (a dialog's transcription is a text file)")
     texts = {}
-    for lineno, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+    for lineno, line in enumerate(path.read_text(encoding="utf-8-sig", errors="replace").splitlines(), 1):
         match = TRANSCRIPT_RE.match(line)
         if match and UTTERANCE_RE.match(match["utt"]):
             texts[match["utt"]] = match["text"].strip()

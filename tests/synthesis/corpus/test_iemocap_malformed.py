@@ -138,6 +138,38 @@ def test_utterance_of_another_dialog_is_an_error(mini_copy):
         open_corpus(mini_copy)
 
 
+@pytest.mark.parametrize("content", ["", "% a header line only\n"])
+def test_an_emo_evaluation_file_without_turns_is_an_error_not_a_dialog_dropped(mini_copy, content):
+    path = emo_file(mini_copy)
+    path.write_text(content)
+    with pytest.raises(CorpusFormatError, match=re.escape(f"{path}: no turn lines")):
+        open_corpus(mini_copy)
+
+
+def test_a_byte_order_mark_does_not_hide_the_first_turn(mini_copy):
+    before = len(open_corpus(mini_copy).utterances())
+    path = emo_file(mini_copy)
+    turns = [line for line in path.read_text().split("\n") if line.startswith("[")]
+    path.write_text("\ufeff" + "\n".join(turns) + "\n", encoding="utf-8")
+    assert len(open_corpus(mini_copy).utterances()) == before
+
+
+def test_a_turn_whose_values_overflow_a_float_is_an_error(mini_copy):
+    path = rewrite(emo_file(mini_copy), lambda ls: ls[:2] + [re.sub(r"\[(-?[\d.]+), ", "[1" + "0" * 400 + ", ", ls[2])]
+                   + ls[3:])
+    with pytest.raises(CorpusFormatError, match=re.escape(f"{path}:3: a time or a [V, A, D] value is out of range")):
+        open_corpus(mini_copy)
+
+
+@pytest.mark.parametrize("folder", ["EmoEvaluation", "transcriptions"])
+def test_a_folder_where_a_dialog_file_belongs_is_an_error(mini_copy, folder):
+    path = mini_copy / "Session1" / "dialog" / folder / f"{DIALOG}.txt"
+    path.unlink()
+    path.mkdir()
+    with pytest.raises(CorpusFormatError, match=re.escape(f"{path}: not a file")):
+        open_corpus(mini_copy)
+
+
 def test_malformed_transcription_line_is_an_error(mini_copy):
     path = mini_copy / "Session1" / "dialog" / "transcriptions" / f"{DIALOG}.txt"
     rewrite(path, lambda ls: [ls[0].replace("]: ", "] ")] + ls[1:])
