@@ -1,5 +1,6 @@
 """manage.py analyze: CSV in, report out; bad input named by file, line and column."""
 import json
+import re
 
 import pytest
 from django.core.management import CommandError, call_command
@@ -124,3 +125,47 @@ def test_the_summary_names_what_was_not_computed_and_why(tmp_path, capsys):
     n = int(ratings["mismatched"].sum())
     assert (f"not computed: ratings.mismatch: no item has both matched and mismatched jdbn3 ratings; the {n} "
             f"mismatched rows were left out ({n} rows)") in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--bootstrap", "0"], "--bootstrap: must be in 10..1000000, got 0"),
+    (["--bootstrap", "-5"], "--bootstrap: must be in 10..1000000, got -5"),
+    (["--seed", "-1"], "--seed: must be in 0..9223372036854775807, got -1"),
+    (["--min-score-sd", "nan"], "--min-score-sd: must be a finite number in 0..inf, got 'nan'"),
+    (["--max-playback-failure-rate", "1.5"], "--max-playback-failure-rate: must be a finite number in 0..1"),
+    (["--score-range", "5", "1"], "--score-range 5 1: LOW must be below HIGH"),
+])
+def test_options_out_of_range_are_refused_before_anything_runs(csvs, tmp_path, args, message):
+    out = tmp_path / "out"
+    with pytest.raises(CommandError, match=re.escape(message)):
+        call_command("analyze", "--ratings", str(csvs[0]), "--out", str(out), *args)
+    assert not out.exists()
+
+
+def test_an_out_path_that_is_a_file_and_bad_conditions_files_are_named(csvs, tmp_path):
+    taken = tmp_path / "taken"
+    taken.write_text("x")
+    with pytest.raises(CommandError, match=re.escape(f"--out {taken}: is a file")):
+        call_command("analyze", "--ratings", str(csvs[0]), "--out", str(taken))
+    cases = {
+        "design: 5\n": "expected a list of conditions or a study file with a design mapping",
+        "[1, 2, {x: 1}]\n": "the list[0]: a condition is a name or a mapping with a name",
+        "kind: rating\ndesign: {conditions: [a, yes]}\n": "design.conditions[1]: a condition is a name",
+        "kind: rating\ndesign: {conditions: [a], rating: {scale: {min: abc, max: 5}}}\n":
+            "design.rating.scale: min and max must be numbers",
+    }
+    for i, (text, message) in enumerate(cases.items()):
+        path = tmp_path / f"c{i}.yaml"
+        path.write_text(text)
+        with pytest.raises(CommandError, match=re.escape(f"--conditions {path}: {message}")):
+            call_command("analyze", "--ratings", str(csvs[0]), "--conditions", str(path), "--out", str(tmp_path / "o"))
+    with pytest.raises(CommandError, match=re.escape(f"--conditions {tmp_path}: cannot read it")):
+        call_command("analyze", "--ratings", str(csvs[0]), "--conditions", str(tmp_path), "--out", str(tmp_path / "o"))
+
+
+def test_a_study_file_that_takes_all_the_sets_conditions_gives_their_order_from_the_data(csvs, tmp_path):
+    study = tmp_path / "study.yaml"
+    study.write_text("study: s\ntitle: S\nkind: rating\ndesign:\n  stimulus_set: s\n  conditions: all\n")
+    out = tmp_path / "out"
+    call_command("analyze", "--ratings", str(csvs[0]), "--conditions", str(study), "--out", str(out), "--bootstrap", "20")
+    assert json.loads((out / "results.json").read_text())["meta"]["kind"] == "rating"

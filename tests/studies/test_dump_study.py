@@ -72,3 +72,11 @@ def test_a_loaded_file_comes_back_byte_for_byte_until_the_study_changes(db, tmp_
     call_command("dump_study", "pilot")
     out = capsys.readouterr().out
     assert "title: Renamed in the admin\n" in out and "# Our pilot" not in out
+
+
+def test_an_out_path_that_cannot_be_written_is_named_not_a_traceback(db, tmp_path):
+    make_stimulus_set("paper")
+    call_command("load_study", str(PRESETS / "paper-rating.yaml"))
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(CommandError, match=f"--out {tmp_path / 'file' / 'x.yaml'}: cannot write there"):
+        call_command("dump_study", "paper-rating", "--out", str(tmp_path / "file" / "x.yaml"))

@@ -38,3 +38,17 @@ def test_design_writes_kind_hash_and_conditions(small_set, tmp_path):
     assert design["kind"] == "rating" and len(design["design_hash"]) == 64
     assert design["conditions"] == [{"name": "original", "display": "Real", "order": 0, "role": ""},
                                     {"name": "jdbn3", "display": "jdbn3", "order": 1, "role": ""}]
+
+
+@pytest.mark.parametrize("args", [[], ["--design"], ["--approvals"]])
+def test_an_out_path_that_cannot_be_written_is_named_not_a_traceback(small_set, tmp_path, args):
+    study = make_study(small_set)
+    (tmp_path / "taken").mkdir()
+    with pytest.raises(CommandError, match=f"--out {tmp_path / 'taken'}: cannot write there \\(Is a directory\\)"):
+        call_command("export_study", study.slug, *args, "--out", str(tmp_path / "taken"))
+    assert list((tmp_path / "taken").iterdir()) == [] and list(tmp_path.iterdir()) == [tmp_path / "taken"]
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(CommandError, match=f"--out {tmp_path / 'file' / 't.csv'}: cannot write there"):
+        call_command("export_study", study.slug, *args, "--out", str(tmp_path / "file" / "t.csv"))
+    call_command("export_study", study.slug, *args, "--out", str(tmp_path / "new" / "t.csv"))  # folders are made
+    assert (tmp_path / "new" / "t.csv").is_file()

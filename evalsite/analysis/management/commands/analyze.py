@@ -1,5 +1,7 @@
 """python manage.py analyze --ratings FILE.csv --preferences FILE.csv --out DIR: the report from CSV files."""
+import argparse
 import json
+import math
 from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
@@ -8,11 +10,13 @@ from evalsite.analysis.preferences import TIE_RULES
 from evalsite.analysis.report import build_report, computed, not_computed
 from evalsite.analysis.screening import ScreeningRules
 from evalsite.analysis.tables import TableError, read_csv_table
+from vpl.command_output import out_folder
 
 
 def read_conditions_file(path):
     """The study's design from ``path``: a study file (YAML: ``kind``, ``design.conditions``, the kind's pairs and
-    scale; its design hash when the studies app can compute it) or a plain list of conditions (YAML or JSON)."""
+    scale; its design hash when the studies app can compute it) or a plain list of conditions (YAML or JSON).
+    A study file without a list of conditions (``conditions: all``, or none given) takes them from the data."""
     import yaml
 
     path = Path(path)
@@ -20,24 +24,50 @@ def read_conditions_file(path):
         text = path.read_text(encoding="utf-8")
         data = yaml.safe_load(text)
     except FileNotFoundError:
-        raise CommandError(f"{path}: no such file") from None
+        raise CommandError(f"--conditions {path}: no such file") from None
+    except OSError as exc:
+        raise CommandError(f"--conditions {path}: cannot read it ({exc.strerror or exc})") from None
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise CommandError(f"{path}: not YAML or JSON ({exc})") from None
+        raise CommandError(f"--conditions {path}: not YAML or JSON ({exc})") from None
     if isinstance(data, list):
-        return {"conditions": data}
-    if not isinstance(data, dict) or not isinstance(data.get("design", {}).get("conditions"), list):
-        raise CommandError(f"{path}: expected a list of conditions or a study file with design.conditions")
-    design = data["design"]
+        return {"conditions": _conditions(data, path, "")}
+    design = data.get("design") if isinstance(data, dict) else None
+    if not isinstance(design, dict):
+        raise CommandError(f"--conditions {path}: expected a list of conditions or a study file with a design "
+                           "mapping")
     kind = str(data.get("kind", ""))
-    section = design.get(kind, {}) if isinstance(design.get(kind), dict) else {}
-    out = {"conditions": design["conditions"], "kind": kind, "pairs": section.get("pairs")}
+    section = design.get(kind) if isinstance(design.get(kind), dict) else {}
+    out = {"kind": kind, "pairs": section.get("pairs")}
+    conditions = design.get("conditions", "all")
+    if conditions != "all":
+        out["conditions"] = _conditions(conditions, path, "design.conditions")
     scale = section.get("scale")
     if isinstance(scale, dict) and {"min", "max"} <= set(scale):
-        out["score_range"] = (float(scale["min"]), float(scale["max"]))
+        ends = [scale[end] for end in ("min", "max")]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in ends) \
+                or ends[0] >= ends[1]:
+            raise CommandError(f"--conditions {path}: design.{kind}.scale: min and max must be numbers, min below "
+                               f"max, got {ends[0]!r} and {ends[1]!r}")
+        out["score_range"] = (float(ends[0]), float(ends[1]))
     if kind == "acr":
         out["score_range"] = (1.0, 5.0)
     out["design_hash"], out["design_hash_problem"] = _design_hash(text, path)
     return out
+
+
+def _conditions(conditions, path, key):
+    """The list of conditions as given (names, or mappings with a name), or a CommandError naming the entry."""
+    where = f"{key}" if key else "the list"
+    if not isinstance(conditions, list):
+        raise CommandError(f"--conditions {path}: {where}: expected a list of conditions, got {conditions!r:.60}")
+    for i, c in enumerate(conditions):
+        name = c.get("name") if isinstance(c, dict) else c
+        if not isinstance(name, str) or not name.strip():
+            raise CommandError(f"--conditions {path}: {where}[{i}]: a condition is a name or a mapping with a "
+                               f"name (quote names YAML reads as numbers or true/false), got {c!r:.60}")
+        if isinstance(c, dict) and not isinstance(c.get("order", 0), int):
+            raise CommandError(f"--conditions {path}: {where}[{i}].order: must be a whole number, got {c['order']!r}")
+    return conditions
 
 
 def _design_hash(text, path):
@@ -54,6 +84,32 @@ def _design_hash(text, path):
         return "", str(exc)
 
 
+def whole(low: int, high: int):
+    """An argparse type: a whole number in low..high (argparse names the option when it refuses)."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in {low}..{high}, got {value}")
+        return value
+    return parse
+
+
+def finite(low: float, high: float = math.inf):
+    """An argparse type: a finite number in low..high (not nan, which would switch a screen off unannounced)."""
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not (math.isfinite(value) and low <= value <= high):
+            raise argparse.ArgumentTypeError(f"must be a finite number in {low:g}..{high:g}, got {text!r}")
+        return value
+    return parse
+
+
 class Command(BaseCommand):
     help = ("Run the statistics on tidy CSV files (this platform's export or another tool's) and write report.html, "
             "report.pdf, results.json, tables/*.csv and plots/ under --out.")
@@ -67,7 +123,7 @@ class Command(BaseCommand):
         parser.add_argument("--conditions", metavar="FILE",
                             help="the study file (YAML) or a list of conditions {name, display, order, role}: their "
                                  "order and display names (default: from the data, first appearance)")
-        parser.add_argument("--score-range", nargs=2, type=float, metavar=("LOW", "HIGH"),
+        parser.add_argument("--score-range", nargs=2, type=finite(-1e9, 1e9), metavar=("LOW", "HIGH"),
                             help="the rating scale (default: the study file's; 0-5 for the paper's conditions)")
         parser.add_argument("--study", action="append", default=[], metavar="SLUG",
                             help="analyse a study in the database instead of CSV (repeat for a rating and a "
@@ -75,8 +131,8 @@ class Command(BaseCommand):
         parser.add_argument("--out", required=True, help="output folder")
         parser.add_argument("--exclude-screened", action="store_true",
                             help="make the screened rater set the primary analysis (both are always computed)")
-        parser.add_argument("--seed", type=int, default=0, help="seed of the rater bootstrap (recorded in the output)")
-        parser.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples")
+        parser.add_argument("--seed", type=whole(0, 2**63 - 1), default=0, help="seed of the rater bootstrap (recorded in the output)")
+        parser.add_argument("--bootstrap", type=whole(10, 1_000_000), default=2000, help="bootstrap resamples")
         parser.add_argument("--label", default="", help='what the data are, e.g. "synthetic corpus demo-2012"; '
                             'a label containing "synthetic" marks the report synthetic')
         parser.add_argument("--synthetic", action="store_true", help="mark the report as synthetic data")
@@ -84,13 +140,13 @@ class Command(BaseCommand):
         parser.add_argument("--drop-duplicates", action="store_true",
                             help="drop exact duplicate rows (reported) instead of refusing the file")
         defaults = ScreeningRules()
-        parser.add_argument("--max-attention-failures", type=int, default=defaults.max_attention_failures)
-        parser.add_argument("--max-repeat-failures", type=int, default=defaults.max_repeat_failures)
-        parser.add_argument("--min-score-sd", type=float, default=defaults.min_score_sd)
-        parser.add_argument("--min-ratings-for-sd", type=int, default=defaults.min_ratings_for_sd,
+        parser.add_argument("--max-attention-failures", type=whole(0, 1_000_000), default=defaults.max_attention_failures)
+        parser.add_argument("--max-repeat-failures", type=whole(0, 1_000_000), default=defaults.max_repeat_failures)
+        parser.add_argument("--min-score-sd", type=finite(0), default=defaults.min_score_sd)
+        parser.add_argument("--min-ratings-for-sd", type=whole(0, 1_000_000), default=defaults.min_ratings_for_sd,
                             help="straight-lining applies only to raters with at least this many ratings")
-        parser.add_argument("--min-median-rt-ms", type=float, default=defaults.min_median_rt_ms)
-        parser.add_argument("--max-playback-failure-rate", type=float, default=defaults.max_playback_failure_rate)
+        parser.add_argument("--min-median-rt-ms", type=finite(0), default=defaults.min_median_rt_ms)
+        parser.add_argument("--max-playback-failure-rate", type=finite(0, 1), default=defaults.max_playback_failure_rate)
 
     def handle(self, *args, **opts):
         label, synthetic = opts["label"], True if opts["synthetic"] else None
@@ -109,8 +165,12 @@ class Command(BaseCommand):
             if problem:
                 self.stdout.write(f"design hash not computed: {problem}")
             if opts["score_range"]:
-                design["score_range"] = tuple(opts["score_range"])
+                low, high = opts["score_range"]
+                if low >= high:
+                    raise CommandError(f"--score-range {low:g} {high:g}: LOW must be below HIGH")
+                design["score_range"] = (low, high)
         rules = ScreeningRules(**{field: opts[field] for field in ScreeningRules.__dataclass_fields__})
+        out_folder(opts["out"])
         try:
             html = build_report(ratings, preferences, opts["out"], label=label, seed=opts["seed"],
                                 synthetic=synthetic, exclude_screened=opts["exclude_screened"],

@@ -1,7 +1,8 @@
 """manage.py dump_study SLUG: write a study back as its study file."""
-from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
+
+from vpl.command_output import write_out
 
 from ...models import Study
 from ...studyfile import dump_study
@@ -26,7 +27,7 @@ class Command(BaseCommand):
             raise CommandError(f"no study {o['slug']!r} (studies: {known})")
         text = dump_study(study, with_codes=o["with_codes"], canonical=o["canonical"])
         if o["out"]:
-            Path(o["out"]).write_text(text, encoding="utf-8")
+            write_out(o["out"], text)
             self.stdout.write(f"{study.slug}: written to {o['out']}")
         else:
             self.stdout.write(text, ending="")

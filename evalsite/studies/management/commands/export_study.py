@@ -4,6 +4,8 @@ import sys
 
 from django.core.management.base import BaseCommand, CommandError
 
+from vpl.command_output import write_out
+
 from ...export import questionnaire_frame, study_design, study_frame
 from ...models import Study
 from ...recruitment import approvals_frame
@@ -32,8 +34,7 @@ class Command(BaseCommand):
         if o["design"]:
             text = json.dumps(study_design(study), indent=1, ensure_ascii=False) + "\n"
             if o["out"]:
-                with open(o["out"], "w", encoding="utf-8") as f:
-                    f.write(text)
+                write_out(o["out"], text)
             else:
                 sys.stdout.write(text)
             return
@@ -45,8 +46,7 @@ class Command(BaseCommand):
             frame = study_frame(study, with_playback=not o["no_playback"])
         text = frame.to_csv(index=False) if o["format"] == "csv" else frame.to_json(orient="records", indent=1)
         if o["out"]:
-            with open(o["out"], "w", encoding="utf-8") as f:
-                f.write(text)
+            write_out(o["out"], text)
             self.stderr.write(f"{study.slug}: {len(frame)} rows -> {o['out']}")
         else:
             sys.stdout.write(text)
