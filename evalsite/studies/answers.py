@@ -8,9 +8,9 @@ from django.utils import timezone
 
 from vpl.model_rows import insert, update
 
-from .assignment import RaterTrials, rater_with_trial, study_config
+from .assignment import RaterTrials, StudyFull, rater_with_trial, reclaim_slot, study_config
 from .kinds import get_kind
-from .models import BREAK, ENDED, REPEAT, TRIALS, Response
+from .models import BREAK, DONE, ENDED, REPEAT, TRIALS, Response
 from .questionnaires import finished_state
 
 MAX_LOG_EVENTS = 500
@@ -152,10 +152,27 @@ def _same_key(stored, payload):
         return False
 
 
+class _Released(Exception):
+    """The rater was released as abandoned: it takes its slot back (reclaim_slot) before its answer counts."""
+
+    def __init__(self, rater):
+        self.rater = rater
+
+
 def submit(rater_token, trial_id, payload):
     """Store the answer once and advance the rater; returns (status, body) for the JSON reply."""
     try:
-        return _submit(rater_token, trial_id, payload)
+        try:
+            return _submit(rater_token, trial_id, payload)
+        except _Released as released:
+            # Outside the answer's transaction: reclaim_slot locks the study row, which admit locks before
+            # any rater's, so the two never wait on each other in opposite orders.
+            try:
+                reclaim_slot(released.rater)
+            except StudyFull:
+                raise AnswerError(409, "this rater's place was given to another participant after a long "
+                                       "silence, and the study is full", "study_full") from None
+            return _submit(rater_token, trial_id, payload)
     except IntegrityError:
         # A concurrent request with this trial or key committed first: answer from what it stored.
         stored = Response.objects.filter(trial_id=trial_id, trial__rater__token=rater_token).first()
@@ -182,6 +199,8 @@ def _submit(rater_token, trial_id, payload):
             if _same_key(stored, payload):
                 return 200, response_json(stored)
             raise AnswerError(409, ANSWERED_ELSEWHERE, "answered_elsewhere")
+        if rater.released and rater.state not in (DONE, ENDED):
+            raise _Released(rater)
         if rater.state != TRIALS:
             raise AnswerError(409, "this rater is not doing trials now")
         if trials.next_position() != position:

@@ -99,6 +99,27 @@ def _coverage(study):
     return coverage
 
 
+def _take_back_slot(study, rater, quota):
+    """A released rater who came back takes a slot again, or StudyFull when none is free (``study`` locked)."""
+    if rater.released and rater.state not in (DONE, ENDED):
+        if quota and holding_slots(study).count() >= quota:
+            raise StudyFull(study.slug)
+        rater.released = False
+
+
+def reclaim_slot(rater):
+    """For a rater released as abandoned who comes back through its own pages (not the study link): take
+    a slot again, as admit does on a resume, or raise StudyFull. The study row is locked first, as admit
+    locks it, so this never waits on a rater row while holding the study's."""
+    with transaction.atomic():
+        study = Study.objects.select_for_update().get(pk=rater.study_id)
+        release_abandoned(study)
+        rater.refresh_from_db(fields=["released", "state"])
+        _take_back_slot(study, rater, int(study_config(study)["quota"]))
+        rater.last_seen = timezone.now()
+        rater.save(update_fields=["released", "last_seen"])
+
+
 def admit(study, external_id, platform_study_id="", platform_session_id="", user_agent=""):
     """The rater for ``external_id``: the existing one (resumed) or a new one with its trial list.
 
@@ -120,10 +141,7 @@ def _admit_once(study, external_id, platform_study_id, platform_session_id, user
         release_abandoned(study)
         quota = int(config["quota"])
         if rater is not None:
-            if rater.released and rater.state not in (DONE, ENDED):
-                if quota and holding_slots(study).count() >= quota:
-                    raise StudyFull(study.slug)
-                rater.released = False
+            _take_back_slot(study, rater, quota)
             rater.last_seen = timezone.now()
             filled = note_platform_ids(rater, platform_study_id, platform_session_id)
             rater.save(update_fields=["released", "last_seen", *filled])

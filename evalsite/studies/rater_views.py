@@ -12,7 +12,7 @@ import numpy as np
 from django.http import JsonResponse
 from django.shortcuts import redirect, render
 from django.utils import timezone
-from django.utils.translation import gettext
+from django.utils.translation import gettext, gettext_noop
 from django.views.decorators.http import require_GET, require_POST
 
 from vpl.ids import is_opaque_id, opaque_id
@@ -20,7 +20,7 @@ from vpl.never_cache import never_cache
 from vpl.opaque_urls import reverse_opaque
 
 from .answers import AnswerError, playback_screened_out, submit
-from .assignment import RaterTrials, StudyFull, admit, study_config
+from .assignment import RaterTrials, StudyFull, admit, reclaim_slot, study_config
 from .guards import limit_body
 from .kinds import get_kind
 from .models import (
@@ -37,6 +37,7 @@ from .recruitment import participant_id, rater_exit
 log = logging.getLogger(__name__)
 PLATFORM_ID = re.compile(r"[A-Za-z0-9_.-]{1,128}")
 PLATFORM_PARAMS = ("STUDY_ID", "SESSION_ID")  # PROLIFIC_PID: recruitment.participant_id
+STUDY_FULL = gettext_noop("This study has all the participants it needs. Thank you for your interest.")
 # The rater tokens this browser session was admitted as (its own answers' secrets, nothing more).
 KNOWN_RATERS = "vpl-raters"
 KEYBOARD_START_STREAM = 6  # keeps the keyboard start's draws apart from the trial list's (same seed)
@@ -92,7 +93,7 @@ def study_entry(request, code):
             request.META.get("HTTP_USER_AGENT", ""),
         )
     except StudyFull:
-        return refuse(request, 403, gettext("This study has all the participants it needs. Thank you for your interest."))
+        return refuse(request, 403, gettext(STUDY_FULL))
     except ValueError as error:  # the study's design cannot be built from its stimulus set
         log.error("study %s cannot admit raters: %s", study.slug, error)
         return refuse(request, 404, gettext("This study is not open yet."))
@@ -157,7 +158,12 @@ SEEN_EVERY = timedelta(seconds=30)
 def rater_home(request, token):
     rater = _rater(token)
     now = timezone.now()
-    if now - rater.last_seen >= SEEN_EVERY:
+    if rater.released and rater.state not in (DONE, ENDED):
+        try:
+            reclaim_slot(rater)   # back after being released as abandoned: a slot again, or none left
+        except StudyFull:
+            return refuse(request, 403, gettext(STUDY_FULL))
+    elif now - rater.last_seen >= SEEN_EVERY:
         Rater.objects.filter(pk=rater.pk).update(last_seen=now)
     config = study_config(rater.study)
     context = {"rater": rater, "study": rater.study, "config": config}

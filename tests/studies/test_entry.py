@@ -86,6 +86,41 @@ def test_quota_full_then_abandoned_rater_frees_the_slot(client, small_set):
     assert Trial.objects.filter(rater=first).exists()
 
 
+def test_a_released_rater_coming_back_by_its_own_pages_takes_a_free_slot_or_is_refused(client, small_set):
+    # It once went on answering after its slot was given away: three raters active on a quota of two.
+    import json
+    import uuid
+
+    from evalsite.studies.assignment import next_trial
+    from evalsite.studies.models import Response
+
+    from .factories import answer, to_trials
+
+    study = make_study(small_set, quota=1, abandon_minutes=30, practice=0)
+    _, first = enter(client, study, "A")
+    first = to_trials(client, first)
+    Rater.objects.filter(pk=first.pk).update(last_seen=timezone.now() - timedelta(minutes=31))
+    _, second = enter(client, study, "B")
+    first.refresh_from_db()
+    assert first.released and second is not None
+    trial = next_trial(first)
+    refused = answer(client, trial)
+    assert refused.status_code == 409 and refused.json()["reason"] == "study_full"
+    assert client.get(reverse("rater_home", args=[first.token])).status_code == 403
+    assert not Response.objects.filter(trial=trial).exists()
+    assert list(Rater.objects.filter(study=study, released=False)) == [second]
+    # The slot frees again (B falls silent): A's answer takes it back and is stored, once.
+    Rater.objects.filter(pk=second.pk).update(last_seen=timezone.now() - timedelta(minutes=31))
+    key = uuid.uuid4()
+    stored = answer(client, trial, key)
+    assert stored.status_code == 201, stored.content
+    assert answer(client, trial, key).status_code == 200
+    assert Response.objects.filter(trial=trial).count() == 1
+    assert list(Rater.objects.filter(study=study, released=False)) == [first]
+    assert json.loads(stored.content)["key"] == str(key)
+    assert client.get(reverse("rater_home", args=[first.token])).status_code == 200
+
+
 def test_quota_subset_assignment_fills_stimuli_evenly(client, small_set):
     study = make_study(small_set, stimuli_per_rater=17, instructed_per_session=0, repeats=0, practice=0)
     for pid in ("A", "B"):
