@@ -90,6 +90,16 @@ QUESTIONNAIRE_COLUMNS = ["rater", "study", "questionnaire", "question", "questio
                          "design_hash"]
 
 
+# What a spreadsheet runs as a formula when a cell starts with it (OWASP, "CSV Injection").
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def spreadsheet_text(text: str) -> str:
+    """A rater's free text as a cell a spreadsheet shows and never runs: one that would start a formula
+    (=HYPERLINK(...), +cmd, @SUM) gets a leading apostrophe, as OWASP advises; the database keeps it as typed."""
+    return "'" + text if text.startswith(FORMULA_STARTS) else text
+
+
 def questionnaire_frame(study):
     """One row per (rater, question): the answer text (choices joined with ';') and the number where there is one."""
     from .models import QuestionnaireAnswer
@@ -104,7 +114,8 @@ def questionnaire_frame(study):
         item = items.get((a.questionnaire, a.question), {})
         rows.append({
             "rater": rater_label(a.rater), "study": study.slug, "questionnaire": a.questionnaire,
-            "question": a.question, "question_text": english(item.get("text", "")), "answer": a.answer,
+            "question": a.question, "question_text": english(item.get("text", "")),
+            "answer": spreadsheet_text(a.answer) if item.get("type") == "text" else a.answer,
             "value": a.value, "type": item.get("type", ""), "design_hash": a.rater.design_hash,
         })
     frame = pd.DataFrame(rows, columns=QUESTIONNAIRE_COLUMNS)

@@ -225,8 +225,20 @@ def build_form(items, data=None, language=None):
             field = forms.CharField(max_length=item.get("max_length", 2000), widget=forms.Textarea(
                 attrs={"rows": 2}) if item.get("max_length", 2000) > 200 else forms.TextInput, **common)
         fields[item["id"]] = field
-    form_class = type("QuestionnaireForm", (forms.Form,), fields)
+    single = [item["id"] for item in items if item["type"] != "multiple"]
+    form_class = type("QuestionnaireForm", (forms.Form,), {**fields, "clean": _one_value_each(single)})
     return form_class(data=data, auto_id="q-%s")
+
+
+def _one_value_each(names):
+    """A form's clean(): an item that takes one answer refuses a post that sends several (gender=female&
+    gender=male), which Django's form would silently read as the last one."""
+    def clean(self):
+        for name in names:
+            if hasattr(self.data, "getlist") and len(self.data.getlist(name)) > 1:
+                self.add_error(name, _("Give one answer here."))
+        return self.cleaned_data
+    return clean
 
 
 def answer_rows(items, cleaned):

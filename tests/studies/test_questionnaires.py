@@ -170,3 +170,20 @@ def test_raters_on_a_questionnaire_page_count_as_in_progress(client, small_set):
     consent(client, rater)
     _, other = enter(client, study, "p2")
     assert study_summary(study)["raters"]["in_progress"] == 2
+
+
+def test_one_answer_items_refuse_several_values_and_formula_text_is_exported_inert(client, small_set):
+    study = make_study(small_set, questionnaires={"post": POST, "pre": [{"block": "demographics"}]}, **SHORT)
+    _, rater = enter(client, study)
+    rater = consent(client, rater)
+    # Django's form reads the last of repeated values; a single-answer item must refuse them instead.
+    refused = post(client, rater, {**PRE_ANSWERS, "gender": ["female", "male"]})
+    assert refused.status_code == 400 and b"Give one answer here." in refused.content
+    assert post(client, rater, {**PRE_ANSWERS, "native_language": ["German", "French"]}).status_code == 400
+    assert not QuestionnaireAnswer.objects.exists()
+    typed = '=HYPERLINK("http://evil.example","x")'
+    assert post(client, rater, {**PRE_ANSWERS, "native_language": typed}).status_code == 302
+    assert QuestionnaireAnswer.objects.get(question="native_language").answer == typed  # stored as typed
+    frame = questionnaire_frame(study)
+    exported = dict(zip(frame["question"], frame["answer"]))
+    assert exported["native_language"] == "'" + typed and exported["gender"] == "female"
