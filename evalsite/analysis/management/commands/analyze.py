@@ -10,7 +10,7 @@ from evalsite.analysis.preferences import TIE_RULES
 from evalsite.analysis.report import build_report, computed, not_computed
 from evalsite.analysis.screening import ScreeningRules
 from evalsite.analysis.tables import TableError, read_csv_table
-from vpl.command_output import out_folder
+from evalsite.lib import out_folder
 
 
 def read_conditions_file(path):

@@ -2,7 +2,7 @@
 
 from django.core.management.base import BaseCommand, CommandError
 
-from vpl.command_output import write_out
+from evalsite.lib import write_out
 
 from ...models import Study
 from ...studyfile import dump_study

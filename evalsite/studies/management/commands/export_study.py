@@ -4,7 +4,7 @@ import sys
 
 from django.core.management.base import BaseCommand, CommandError
 
-from vpl.command_output import write_out
+from evalsite.lib import write_out
 
 from ...export import questionnaire_frame, study_design, study_frame
 from ...models import Study
