@@ -182,7 +182,8 @@ def strip(src, dst, info: MediaInfo) -> None:
 # lossless, so speech loses nothing); the others serve items whose other files are already in them.
 DEFAULT_CONTAINER = {"video": "mp4", "audio": "flac"}
 ENCODERS = {
-    ("video", "mp4"): ["-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p",
+    ("video", "mp4"): ["-c:v", "libx264", "-preset", "medium", "-crf", "18", "-bf", "0", "-sc_threshold", "0",
+                       "-pix_fmt", "yuv420p",
                        "-c:a", "aac", "-b:a", "192k", "-movflags", "+faststart"],
     ("video", "webm"): ["-c:v", "libvpx-vp9", "-crf", "30", "-b:v", "0", "-pix_fmt", "yuv420p", "-c:a", "libopus",
                         "-b:a", "128k"],

@@ -28,6 +28,7 @@ from synthesis.io import partial_path, publish, remove, remove_partials as remov
 
 from . import media
 from .models import Stimulus
+from .mp4_samples import NoVideoTrack, SampleLayoutError, equalize
 from .padding import PaddingError, item_target, pad
 
 logger = logging.getLogger("stimuli")
@@ -176,6 +177,14 @@ def _pad_all(files: dict) -> dict:
     if len(containers) != 1:
         raise media.MediaError(f"one item mixes containers {sorted(containers)}; its files would differ in type")
     container = containers.pop()
+    if container == "mp4" and len(files) > 1:
+        try:
+            files = equalize(files)   # one sample table: the frames' encoded sizes no longer differ
+        except NoVideoTrack:
+            pass
+        except SampleLayoutError as error:
+            logger.warning("mp4 files %s padded to one size only, their frame sizes still differ: %s",
+                           ", ".join(sorted(files)), error)
     sizes = [len(data) for data in files.values()]
     last = None
     for attempt in range(PAD_ATTEMPTS):

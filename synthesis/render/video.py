@@ -34,6 +34,9 @@ class VideoWriter:
             video, audio, self.out_path, format="mp4",
             vcodec="libx264", pix_fmt="yuv420p", crf=crf, preset=preset, acodec="aac", audio_bitrate="128k",
             movflags="+faststart", map_metadata=-1, map_chapters=-1, **{
+                # No B-frames and no scene-cut key frames: every condition's video gets the same frame
+                # types, so stimuli.mp4_samples can give an item's files one sample table.
+                "bf": 0, "sc_threshold": 0,
                 "profile:v": "high", "metadata": "title=", "fflags": "+bitexact",
                 "flags:v": "+bitexact", "flags:a": "+bitexact"})
         self._stream = stream.global_args("-hide_banner", "-loglevel", "error", "-nostdin").overwrite_output()

@@ -216,8 +216,24 @@ def check_each_sentence_s_videos_have_one_size_and_identical_headers(story):
                 assert headers.pop("ETag") == f'"{r.checksum}"' and "Last-Modified" not in headers
                 seen.append(headers)
             assert all(h == seen[0] for h in seen)
+            # Nor the encoded sizes: one moov (sample sizes, offsets, btrt) and one mdat size for the item,
+            # so ffprobe reports each file alike; a rater once ranked conditions by the mdat header's size.
+            heads = {mp4_head((build.videos / r.file_name).read_bytes()) for r in group}
+            assert len(heads) == 1, [r.condition for r in group]
+            probes = [probe(build.videos / r.file_name) for r in group]
+            for info in probes:
+                info["format"].pop("filename")
+            assert all(info == probes[0] for info in probes)
     for row in rows.values():
         assert probe(build.videos / row.file_name)["format"]["duration"]  # padded, still a readable mp4
+
+
+def mp4_head(data):
+    """The bytes before the first sample: ftyp, moov and the mdat box header."""
+    pos = 0
+    while data[pos + 4:pos + 8] != b"mdat":
+        pos += int.from_bytes(data[pos:pos + 4], "big")
+    return data[:pos + 8]
 
 
 def test_a_killed_build_resumes_and_stays_complete_repairable_and_blind(story):
