@@ -1,4 +1,6 @@
 """Small helpers shared by the site's apps."""
+import argparse
+import math
 from pathlib import Path
 
 from django.contrib.admin.views.decorators import staff_member_required
@@ -11,7 +13,7 @@ from vpl.ids import opaque_id
 
 staff_required = staff_member_required
 
-__all__ = ["opaque_id", "out_folder", "staff_required", "write_out"]
+__all__ = ["finite", "opaque_id", "out_folder", "staff_required", "whole", "write_out"]
 
 
 # A management command's --out, written whole or not at all, with a CommandError (not a traceback) naming
@@ -34,3 +36,29 @@ def out_folder(path: str | Path, option: str = "--out") -> Path:
     except OSError as error:
         raise CommandError(f"{option} {path}: cannot make the folder ({error.strerror or error})") from None
     return folder
+
+
+def whole(low: int, high: int):
+    """An argparse type: a whole number in low..high (argparse names the option when it refuses)."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in {low}..{high}, got {value}")
+        return value
+    return parse
+
+
+def finite(low: float, high: float = math.inf):
+    """An argparse type: a finite number in low..high (not nan, which would switch a screen off unannounced)."""
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not (math.isfinite(value) and low <= value <= high):
+            raise argparse.ArgumentTypeError(f"must be a finite number in {low:g}..{high:g}, got {text!r}")
+        return value
+    return parse

@@ -35,6 +35,7 @@ import yaml
 from stimuli.names import set_name_problem
 
 from .kinds import OptionError, get_kind, kind_names
+from .kinds.base import yaml_hint
 
 TOP_KEYS = ("study", "title", "kind", "design", "texts", "recruitment")
 TEXT_KEYS = ("consent", "instructions")
@@ -173,10 +174,10 @@ def validate(data: dict, lines: dict[str, int], source: str = "study file") -> S
         problem(key, f"unknown key; a study file has {', '.join(TOP_KEYS)}")
     slug = data.get("study")
     if not isinstance(slug, str) or not slug or not set(slug) <= SLUG_CHARS or len(slug) > 50:
-        problem("study", "the study's slug is required: 1-50 lower-case letters, digits, '-' or '_'")
+        problem("study", f"the study's slug is required: 1-50 lower-case letters, digits, '-' or '_'{yaml_hint(slug)}")
     title = data.get("title")
     if not isinstance(title, str) or not title.strip() or len(title) > 200:
-        problem("title", "a title of 1-200 characters is required")
+        problem("title", f"a title of 1-200 characters is required{yaml_hint(title)}")
     kind_name = data.get("kind")
     try:
         kind = get_kind(kind_name) if isinstance(kind_name, str) else None

@@ -1,5 +1,6 @@
 """manage.py simulate_raters: seeded raters through the real endpoints recover the effect model."""
 import json
+import re
 import uuid
 
 import pytest
@@ -53,6 +54,12 @@ def test_bad_effect_options_are_refused_by_name(small_set):
     with pytest.raises(CommandError, match="expected NAME=VALUE, got 'original'"):
         call_command("simulate_raters", study.slug, "--means", "original")
     assert parse_pairs("a=1, b=2.5") == {"a": 1.0, "b": 2.5}
+    for args, message in ((["--raters", "-1"], "--raters: must be in 1..100000, got -1"),
+                          (["--lapse", "nan"], "--lapse: must be a finite number in 0..1, got 'nan'"),
+                          (["--noise-sd", "x"], "--noise-sd: must be a number, got 'x'")):
+        with pytest.raises(CommandError, match=re.escape(message)):
+            call_command("simulate_raters", study.slug, *args)
+    assert not Response.objects.exists()
 
 
 def test_simulated_raters_answer_on_the_studys_own_scale_and_follow_its_checks(small_set):

@@ -63,6 +63,16 @@ def test_minimal_file_fills_every_default_and_keeps_the_conditions_in_order():
      "must be in -1000000000.0..1000000000.0"),
     (("{min: 1, max: 5, step: 1,", "{min: 0, max: 100, step: 0.00001,"), "design.rating.scale.step", 12,
      "more than 1,000,000 positions"),
+    # YAML's own types: the message names the fix, not "is required"
+    (("  - {name: tts_a, display: System A}", "  - {name: yes, display: System A}"), "design.conditions[0].name", 7,
+     "every condition needs a name (YAML reads an unquoted true, yes, no, on or off as true/false: put it in quotes)"),
+    (("study: voices", "study: 2027-01-01"), "study", 1, "(YAML read 2027-01-01 as a date: put it in quotes)"),
+    (("title: How natural is each voice?", "title: 3"), "title", 2, "(YAML read 3 as a number: put it in quotes)"),
+    # a text in a language the site has no pages in would never be shown (a typo of de, say)
+    (("kind: rating", "kind: rating\ntexts: {consent: {en: Agree, dee: Zustimmen}}"), "texts.consent.dee", 4,
+     "this site has pages in en, de only"),
+    (("kind: rating", "recruitment: {completion_url: 'https://x.example/" + "a" * 2001 + "'}\nkind: rating"),
+     "recruitment.completion_url", 3, "at most 2000 characters"),
 ])
 def test_errors_name_the_key_and_its_line(edit, key, line, message):
     found = problems(MINIMAL.replace(*edit))

@@ -12,6 +12,7 @@ stimuli).
 """
 from __future__ import annotations
 
+import datetime
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -98,8 +99,28 @@ def text(max_length: int = 2000, allow_empty: bool = True):
     return check
 
 
+def yaml_hint(value) -> str:
+    """What to say when YAML turned an unquoted text into another type (yes -> true, 3 -> 3, 2027-01-01 ->
+    a date), so that the message names the fix instead of calling the value missing."""
+    if isinstance(value, bool):
+        return f" (YAML reads an unquoted {str(value).lower()}, yes, no, on or off as true/false: put it in quotes)"
+    if isinstance(value, (int, float)):
+        return f" (YAML read {value!r} as a number: put it in quotes)"
+    if isinstance(value, (datetime.date, datetime.datetime)):
+        return f" (YAML read {value.isoformat()} as a date: put it in quotes)"
+    return ""
+
+
+def shipped_languages() -> list[str]:
+    """The languages this site has pages in (settings.LANGUAGES: English and every compiled catalog)."""
+    from django.conf import settings
+
+    return [code for code, _ in settings.LANGUAGES]
+
+
 def localized_text(max_length: int = 2000, allow_empty: bool = True):
-    """A text, or a ``{language: text}`` map (``{en: ..., de: ...}``); i18n.study_text picks the rater's."""
+    """A text, or a ``{language: text}`` map (``{en: ..., de: ...}``); i18n.study_text picks the rater's.
+    A map's languages must be ones the site ships: a text under any other key would never be shown."""
     plain = text(max_length, allow_empty)
 
     def check(key, value):
@@ -107,11 +128,17 @@ def localized_text(max_length: int = 2000, allow_empty: bool = True):
             if not value:
                 raise OptionError(key, "a {language: text} map needs at least one language")
             out = {}
+            shipped = shipped_languages()
             for language, entry in value.items():
                 if not isinstance(language, str) or not 2 <= len(language) <= 16:
                     raise OptionError(key, f"{language!r} is not a language code such as en, de or pt-br")
+                if language.lower() not in shipped and language.lower().split("-")[0] not in shipped:
+                    raise OptionError(f"{key}.{language}", f"this site has pages in {', '.join(shipped)} only; a "
+                                                           f"text in {language!r} would never be shown")
                 out[language] = plain(f"{key}.{language}", entry)
             return out
+        if not isinstance(value, str) and value is not None:
+            raise OptionError(key, f"must be a text or a {{language: text}} map, got {value!r}{yaml_hint(value)}")
         return plain(key, value)
     return check
 
@@ -124,11 +151,16 @@ def one_of(*choices: str):
     return check
 
 
+MAX_URL_CHARS = 2000   # what browsers and Prolific's own links stay well within
+
+
 def url(key, value):
     if value in (None, ""):
         return ""
     if not isinstance(value, str) or not value.startswith(("https://", "http://")) or any(c.isspace() for c in value):
-        raise OptionError(key, f"must be an http(s) URL, got {value!r}")
+        raise OptionError(key, f"must be an http(s) URL, got {value!r:.80}")
+    if len(value) > MAX_URL_CHARS:
+        raise OptionError(key, f"must be a URL of at most {MAX_URL_CHARS} characters, got {len(value)}")
     return value
 
 
@@ -159,14 +191,15 @@ def condition_list(key, value):
         if isinstance(entry, str):
             entry = {"name": entry}
         if not isinstance(entry, dict):
-            raise OptionError(where, "must be a name or a mapping with name, display, role")
+            raise OptionError(where, f"must be a name or a mapping with name, display, role, got {entry!r}"
+                                     f"{yaml_hint(entry)}")
         # "order" is what this check adds itself (the list position), so a checked list passes again.
         unknown = sorted(set(entry) - set(CONDITION_KEYS) - {"order"})
         if unknown:
             raise OptionError(f"{where}.{unknown[0]}", f"unknown condition field; known: {', '.join(CONDITION_KEYS)}")
         name = entry.get("name")
         if not isinstance(name, str) or not name.strip():
-            raise OptionError(f"{where}.name", "every condition needs a name")
+            raise OptionError(f"{where}.name", f"every condition needs a name{yaml_hint(name)}")
         display = entry.get("display") or name
         if not isinstance(display, str):
             raise OptionError(f"{where}.display", "must be a text")

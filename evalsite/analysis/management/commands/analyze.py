@@ -1,5 +1,4 @@
 """python manage.py analyze --ratings FILE.csv --preferences FILE.csv --out DIR: the report from CSV files."""
-import argparse
 import json
 import math
 from pathlib import Path
@@ -10,7 +9,7 @@ from evalsite.analysis.preferences import TIE_RULES
 from evalsite.analysis.report import build_report, computed, not_computed
 from evalsite.analysis.screening import ScreeningRules
 from evalsite.analysis.tables import TableError, read_csv_table
-from evalsite.lib import out_folder
+from evalsite.lib import finite, out_folder, whole
 
 
 def read_conditions_file(path):
@@ -82,32 +81,6 @@ def _design_hash(text, path):
         return str(spec.design_hash), ""
     except Exception as exc:  # the studies app's own validation error (it names the key and the line)
         return "", str(exc)
-
-
-def whole(low: int, high: int):
-    """An argparse type: a whole number in low..high (argparse names the option when it refuses)."""
-    def parse(text):
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"must be in {low}..{high}, got {value}")
-        return value
-    return parse
-
-
-def finite(low: float, high: float = math.inf):
-    """An argparse type: a finite number in low..high (not nan, which would switch a screen off unannounced)."""
-    def parse(text):
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-        if not (math.isfinite(value) and low <= value <= high):
-            raise argparse.ArgumentTypeError(f"must be a finite number in {low:g}..{high:g}, got {text!r}")
-        return value
-    return parse
 
 
 class Command(BaseCommand):

@@ -3,6 +3,8 @@ import json
 
 from django.core.management.base import BaseCommand, CommandError
 
+from evalsite.lib import finite, whole
+
 from ...models import Study
 from ...simulate import FIG8_MEANS, FIG9_PREFERENCES, EffectModel, parse_pairs, simulate
 
@@ -13,18 +15,18 @@ class Command(BaseCommand):
 
     def add_arguments(self, parser):
         parser.add_argument("study", help="study slug")
-        parser.add_argument("--raters", type=int, default=20)
-        parser.add_argument("--seed", type=int, default=0)
-        parser.add_argument("--first", type=int, default=0, help="index of the first simulated rater")
+        parser.add_argument("--raters", type=whole(1, 100_000), default=20)
+        parser.add_argument("--seed", type=whole(0, 2**63 - 1), default=0)
+        parser.add_argument("--first", type=whole(0, 100_000), default=0, help="index of the first simulated rater")
         parser.add_argument("--base-url", help="a running server (default: in-process test client)")
-        parser.add_argument("--workers", type=int, default=1, help="raters run concurrently (threads)")
+        parser.add_argument("--workers", type=whole(1, 64), default=1, help="raters run concurrently (threads)")
         parser.add_argument("--means", default="", help=f"COND=MEAN,... over the defaults {FIG8_MEANS}")
         parser.add_argument("--preferences", default="", help=f"A-B=P(A),... over the defaults {FIG9_PREFERENCES}")
-        parser.add_argument("--rater-sd", type=float, default=0.4)
-        parser.add_argument("--noise-sd", type=float, default=0.7)
-        parser.add_argument("--no-preference", type=float, default=0.0)
-        parser.add_argument("--lapse", type=float, default=0.0, help="chance of ignoring an instructed check")
-        parser.add_argument("--playback-failure", type=float, default=0.0)
+        parser.add_argument("--rater-sd", type=finite(0, 100), default=0.4)
+        parser.add_argument("--noise-sd", type=finite(0, 100), default=0.7)
+        parser.add_argument("--no-preference", type=finite(0, 1), default=0.0)
+        parser.add_argument("--lapse", type=finite(0, 1), default=0.0, help="chance of ignoring an instructed check")
+        parser.add_argument("--playback-failure", type=finite(0, 1), default=0.0)
 
     def handle(self, *args, **o):
         study = Study.objects.filter(slug=o["study"]).first()
