@@ -64,8 +64,7 @@ def main():
     from django.test.utils import CaptureQueriesContext
 
     from evalsite.studies.models import Study
-    from evalsite.studies.simulate import ClientDriver, EffectModel, run_rater
-    from stimuli.models import Stimulus
+    from evalsite.studies.simulate import ClientDriver, EffectModel, StimulusConditions, run_rater
     from tests.studies.factories import make_stimulus_set
 
     call_command("migrate", verbosity=0)
@@ -75,7 +74,7 @@ def main():
     call_command("create_paper_studies", "--stimulus-set", "profile", "--prefix", "profile", "--no-attention",
                  "--practice", "0", verbosity=0, stdout=io.StringIO())
     study = Study.objects.get(slug="profile-preference")
-    conditions = dict(Stimulus.objects.values_list("id", "condition"))
+    conditions = StimulusConditions(study)
     cpu = {kind: [] for kind in KINDS}
     statements = {kind: [] for kind in KINDS}
     profiles = {kind: cProfile.Profile() for kind in KINDS}

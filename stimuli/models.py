@@ -88,6 +88,18 @@ class Stimulus(models.Model):
 logger = logging.getLogger("stimuli")
 
 
+class StimulusAlias(models.Model):
+    """Another opaque id for a stimulus, given to one trial that shows it again (a repeated attention
+    check): the repeat's URL and ETag then differ from those of the trial it repeats, so neither the page
+    nor the browser's cache says which earlier answer to copy. Served as the stimulus itself."""
+
+    id = models.CharField(primary_key=True, max_length=32, default=opaque_id, editable=False)
+    stimulus = models.ForeignKey(Stimulus, on_delete=models.CASCADE, related_name="aliases")
+
+    def __str__(self):
+        return f"alias of {self.stimulus_id}"
+
+
 class StimulusAlert(models.Model):
     """A problem with a stimulus that researchers must see (e.g. its file vanished while a study runs).
 

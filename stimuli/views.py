@@ -2,10 +2,12 @@
 
 No header names the condition or the file, or tells when it was made: no Content-Disposition, no
 Last-Modified (a render or import time would say which file was made first), an ETag that is the
-file's own sha256, and the id the rater already has. Every stimulus of one item has the same size
-(stimuli.register.pad_item), so two files of a trial differ in nothing but id and ETag.
+file's own sha256 (under an alias, a repeated trial's link to the same file, a hash of both), and the
+id the rater already has. Every stimulus of one item has the same size (stimuli.register.pad_item), so
+two files of a trial differ in nothing but id and ETag.
 """
 import functools
+import hashlib
 import re
 
 from django.conf import settings
@@ -16,7 +18,7 @@ from django.views.decorators.http import require_http_methods
 from vpl.model_rows import ModelColumns
 
 from .media import mime_type
-from .models import Stimulus, StimulusAlert
+from .models import Stimulus, StimulusAlert, StimulusAlias
 
 # At most 18 digits (below 2**63): a longer number is no real offset, and int() of thousands of
 # digits raises ValueError; such a header does not match and the whole file is served (RFC 9110).
@@ -30,6 +32,16 @@ def _stimulus_read() -> tuple[ModelColumns, str]:
     return columns, f"SELECT {columns.sql} FROM {columns.table} WHERE {columns.column('id')} = %s"
 
 
+@functools.cache
+def _alias_read() -> str:
+    columns, _ = _stimulus_read()
+    quote = connection.ops.quote_name
+    alias = StimulusAlias._meta
+    return (f"SELECT {columns.sql} FROM {quote(alias.db_table)} a JOIN {columns.table} "
+            f"ON {columns.column('id')} = a.{quote(alias.get_field('stimulus').column)} "
+            f"WHERE a.{quote(alias.get_field('id').column)} = %s")
+
+
 def stimulus_by_id(stimulus_id: str) -> Stimulus | None:
     """The stimulus, read in plain SQL (every media request asks: the ORM's compiling cost more than the
     read, vpl/model_rows.py)."""
@@ -38,6 +50,23 @@ def stimulus_by_id(stimulus_id: str) -> Stimulus | None:
         cursor.execute(sql, [stimulus_id])
         row = cursor.fetchone()
     return None if row is None else columns.build(row)
+
+
+def stimulus_by_alias(alias_id: str) -> Stimulus | None:
+    """The stimulus a StimulusAlias stands for (a repeated trial's link), or None."""
+    columns, _ = _stimulus_read()
+    with connection.cursor() as cursor:
+        cursor.execute(_alias_read(), [alias_id])
+        row = cursor.fetchone()
+    return None if row is None else columns.build(row)
+
+
+def media_etag(stimulus: Stimulus, url_id: str) -> str:
+    """The file's sha256 under its own id; under an alias, a hash of both, so that the ETag of a repeat's
+    link matches no other link's (nor says it is an alias: it has the same form)."""
+    if url_id == stimulus.id:
+        return f'"{stimulus.checksum}"'
+    return '"%s"' % hashlib.sha256(f"{url_id}:{stimulus.checksum}".encode()).hexdigest()
 
 
 def media_path(stimulus):
@@ -86,7 +115,7 @@ def file_chunks(path, start, stop):
 
 @require_http_methods(["GET", "HEAD"])
 def stimulus_media(request, stimulus_id, ext=None):
-    stimulus = stimulus_by_id(stimulus_id)
+    stimulus = stimulus_by_id(stimulus_id) or stimulus_by_alias(stimulus_id)
     if stimulus is None or (ext is not None and stimulus.file_name.rpartition(".")[2] != ext):
         raise Http404("no such stimulus")
     path = media_path(stimulus)
@@ -96,7 +125,7 @@ def stimulus_media(request, stimulus_id, ext=None):
         StimulusAlert.record(stimulus, StimulusAlert.MISSING_FILE, f"{path}: {exc.strerror or exc}")
         raise Http404("no such stimulus")
     size = stat.st_size
-    etag = f'"{stimulus.checksum}"'
+    etag = media_etag(stimulus, stimulus_id)
     headers = {
         "Accept-Ranges": "bytes",
         "ETag": etag,

@@ -7,7 +7,7 @@ from django.db import IntegrityError, connection, transaction
 from django.db.models import Count, Q
 from django.utils import timezone
 
-from stimuli.models import Stimulus
+from stimuli.models import Stimulus, StimulusAlias
 from vpl.model_rows import ModelColumns
 
 from .kinds import get_kind, rater_seed
@@ -167,11 +167,26 @@ def _admit_once(study, external_id, platform_study_id, platform_session_id, user
             for i, s in enumerate(specs)
         ]
         Trial.objects.bulk_create(trials)
+        kind = get_kind(study.kind)
         for trial, spec in zip(trials, specs):
             if spec.repeat_of is not None:
                 trial.repeat_of = trials[spec.repeat_of]
-                trial.save(update_fields=["repeat_of"])
+                trial.media_aliases = media_aliases(kind.media(trial))
+                trial.save(update_fields=["repeat_of", "media_aliases"])
         return rater, True
+
+
+def media_aliases(stimulus_ids) -> dict[str, str]:
+    """A fresh alias for each stimulus a repeated trial shows again ({stimulus id: alias id})."""
+    aliases = [StimulusAlias(stimulus_id=sid) for sid in dict.fromkeys(stimulus_ids)]
+    StimulusAlias.objects.bulk_create(aliases)
+    return {alias.stimulus_id: alias.id for alias in aliases}
+
+
+def media_url_ids(trial, stimulus_ids) -> list[str]:
+    """The ids a trial page links for ``stimulus_ids``: its aliases where it has them (a repeat)."""
+    aliases = trial.media_aliases or {}
+    return [aliases.get(sid, sid) for sid in stimulus_ids]
 
 
 def next_trial(rater):

@@ -158,6 +158,9 @@ class Trial(models.Model):
     served_at = models.DateTimeField(null=True, blank=True)
     # Multi-stimulus pages (MUSHRA): the rated stimulus ids in the order the page shows them.
     stimuli = models.JSONField(default=list, blank=True)
+    # {stimulus id: StimulusAlias id} for a trial that shows its stimuli again (a repeated check): the
+    # page links the aliases, so its URLs are not those of the trial it repeats.
+    media_aliases = models.JSONField(default=dict, blank=True)
 
     class Meta:
         constraints = [models.UniqueConstraint(fields=["rater", "index"], name="unique_trial_position")]

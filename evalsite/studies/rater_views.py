@@ -20,7 +20,7 @@ from vpl.never_cache import never_cache
 from vpl.opaque_urls import reverse_opaque
 
 from .answers import AnswerError, playback_screened_out, submit
-from .assignment import RaterTrials, StudyFull, admit, reclaim_slot, study_config
+from .assignment import RaterTrials, StudyFull, admit, media_url_ids, reclaim_slot, study_config
 from .guards import limit_body
 from .kinds import get_kind
 from .models import (
@@ -127,9 +127,10 @@ def keyboard_start(rater, trial, scale):
 
 def _trial_context(rater, trials, position, trial, config, kind):
     answered, total = trials.progress()
-    urls = [reverse_opaque("stimulus_media", sid) for sid in kind.media(trial)]
+    urls = [reverse_opaque("stimulus_media", sid) for sid in media_url_ids(trial, kind.media(trial))]
     upcoming = trials.following(position)
-    prefetch = [reverse_opaque("stimulus_media", sid) for sid in (kind.media(upcoming) if upcoming else ())]
+    prefetch = [reverse_opaque("stimulus_media", sid)
+                for sid in (media_url_ids(upcoming, kind.media(upcoming)) if upcoming else ())]
     client = {
         "trial": trial.pk,
         "answer_url": reverse_opaque("rater_answer", rater.token, trial.pk),

@@ -259,14 +259,31 @@ def run_rater(driver, entry_path, external_id, effect, rng, conditions, max_step
     return run
 
 
+class StimulusConditions(dict):
+    """{id a page links: condition} for a study's stimulus set, what a simulated rater "perceives". The ids
+    of a repeated trial's aliases (made when a rater is admitted) are looked up when first met."""
+
+    def __init__(self, study):
+        from stimuli.models import Stimulus
+
+        super().__init__(Stimulus.objects.filter(stimulus_set=study.stimulus_set).values_list("id", "condition"))
+
+    def __missing__(self, url_id):
+        from stimuli.models import StimulusAlias
+
+        condition = StimulusAlias.objects.filter(pk=url_id).values_list("stimulus__condition", flat=True).first()
+        if condition is None:
+            raise KeyError(url_id)
+        self[url_id] = condition
+        return condition
+
+
 def simulate(study, raters, effect=None, seed=0, base_url=None, workers=1, first=0):
     """Run ``raters`` simulated raters (ids sim-<seed>-<i>) through ``study``; returns their RaterRuns."""
     from django.urls import reverse
 
-    from stimuli.models import Stimulus
-
     effect = effect or EffectModel()
-    conditions = dict(Stimulus.objects.filter(stimulus_set=study.stimulus_set).values_list("id", "condition"))
+    conditions = StimulusConditions(study)
     entry = reverse("study_entry", args=[study.code])
 
     def one(i):

@@ -18,8 +18,9 @@ from django.db import connection
 
 from deploy.process import database_url, running
 from evalsite.studies.models import Rater, Response
-from evalsite.studies.simulate import ACTION, CSRF_INPUT, TRIAL_DATA, EffectModel, HttpDriver, run_rater
-from stimuli.models import Stimulus
+from evalsite.studies.simulate import (
+    ACTION, CSRF_INPUT, TRIAL_DATA, EffectModel, HttpDriver, StimulusConditions, run_rater,
+)
 from tests.studies.factories import make_stimulus_set, make_study
 
 pytestmark = pytest.mark.django_db(transaction=True)
@@ -37,7 +38,7 @@ def study():
 
 
 def conditions(study):
-    return dict(Stimulus.objects.filter(stimulus_set=study.stimulus_set).values_list("id", "condition"))
+    return StimulusConditions(study)
 
 
 def rate(server, study, pid, steps=2000, seed=0):

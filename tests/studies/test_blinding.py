@@ -5,7 +5,7 @@ import numpy as np
 from django.contrib.staticfiles import finders
 
 from evalsite.studies.models import Response
-from evalsite.studies.simulate import ClientDriver, EffectModel, run_rater
+from evalsite.studies.simulate import ClientDriver, EffectModel, StimulusConditions, run_rater
 from stimuli.models import CONDITIONS
 
 from .factories import make_study
@@ -47,7 +47,7 @@ def test_the_forbidden_words_are_found_where_they_occur():
 
 def run_study(study, pid):
     driver = RecordingDriver()
-    conditions = dict(study.stimulus_set.stimuli.values_list("id", "condition"))
+    conditions = StimulusConditions(study)
     effect = EffectModel(lapse=0.5, playback_failure=0.1)
     run = run_rater(driver, f"/s/{study.code}/", pid, effect, np.random.default_rng(0), conditions)
     return run, driver.seen
@@ -74,3 +74,43 @@ def test_no_condition_name_in_any_rater_visible_response(media_set, client):
             assert leaks(f.read()) == []
     refusal = client.get(f"/s/{study.code}/")  # an incomplete link
     assert refusal.status_code == 400 and leaks(refusal.content.decode()) == []
+
+
+def test_a_repeated_check_links_its_media_under_ids_and_etags_of_its_own(media_set, client):
+    # The red-team sweep matched a repeat to its first showing by URL and ETag (the browser even served
+    # it from cache), and copied the earlier answer.
+    from django.urls import reverse
+
+    from evalsite.studies.models import BREAK, DONE, Rater, Trial
+    from evalsite.studies.simulate import VIDEO_ID
+
+    from .factories import answer, enter, to_trials
+
+    for kind in ("rating", "preference"):
+        study = make_study(media_set, kind=kind, slug=f"repeat-{kind}", practice=0, instructed_per_session=0,
+                           repeats=1, sessions=2)
+        _, rater = enter(client, study, f"rep{kind}")
+        rater = to_trials(client, rater)
+        linked = {}
+        while rater.state != DONE:
+            page = client.get(reverse("rater_home", args=[rater.token])).content.decode()
+            if rater.state == BREAK:
+                client.post(reverse("rater_continue", args=[rater.token]))
+            else:
+                trial = rater.trials.filter(response__isnull=True).order_by("index").first()
+                linked[trial.pk] = VIDEO_ID.findall(page)
+                assert answer(client, trial).status_code == 201
+            rater = Rater.objects.get(pk=rater.pk)
+        repeat = Trial.objects.get(rater=rater, attention_check="repeat")
+        first, again = linked[repeat.repeat_of_id], linked[repeat.pk]
+        shown = {sid for ids in linked.values() for sid in ids if sid not in again}
+        assert len(again) == len(first) >= 1 and not set(again) & shown, kind
+        for url_id in again:   # an alias: the same bytes and headers as the stimulus, its own ETag
+            stimulus = repeat.media_aliases and next(s for s, a in repeat.media_aliases.items() if a == url_id)
+            original, alias = (client.get(f"/m/{i}", headers={"range": "bytes=0-"}) for i in (stimulus, url_id))
+            assert alias.status_code == original.status_code == 206
+            assert b"".join(alias.streaming_content) == b"".join(original.streaming_content)
+            a, o = dict(alias.headers), dict(original.headers)
+            assert a.pop("ETag") != o.pop("ETag") and a == o
+            assert re.fullmatch(r'"[0-9a-f]{64}"', alias["ETag"])
+    assert client.get("/m/AAAAAAAAAAAAAAAAAAAAAA").status_code == 404
