@@ -201,7 +201,7 @@ def equalize(files: dict[str, bytes]) -> dict[str, bytes]:
     """The files with one sample table: each video frame k brought to one size by a filler NAL unit, laid
     out identically. Raises SampleLayoutError when their structures differ (then pad by size only)."""
     parsed = {name: read_tracks(data) for name, data in files.items()}
-    (first_top, first), *others = parsed.values()
+    (_, first), *others = parsed.values()
     shape = [(t.handler, t.timescale, t.durations) for t in first]
     if any([(t.handler, t.timescale, t.durations) for t in tracks] != shape for _, tracks in others):
         raise SampleLayoutError("the files' tracks differ in kind, frame count or timing")

@@ -1,6 +1,6 @@
 """What may name a stimulus set (plain Python: study files are checked with it before Django is set up)."""
 
-SET_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyz0123456789-_")
+SLUG_CHARS = frozenset("abcdefghijklmnopqrstuvwxyz0123456789-_")   # a set's name and a study's slug
 SET_NAME_MAX = 50   # StimulusSet.name's length
 
 
@@ -9,7 +9,7 @@ def set_name_problem(name: object) -> str:
     manifest and lock) and URL parts, so it is a slug, as the study's is."""
     if not isinstance(name, str) or not name:
         return "a stimulus set's name is required"
-    if not set(name) <= SET_NAME_CHARS or len(name) > SET_NAME_MAX:
+    if not set(name) <= SLUG_CHARS or len(name) > SET_NAME_MAX:
         return (f"{name[:60]!r} is not a stimulus set name: use 1-{SET_NAME_MAX} lower-case letters, digits, "
                 "'-' and '_'")
     return ""

@@ -42,23 +42,23 @@ def _alias_read() -> str:
             f"WHERE a.{quote(alias.get_field('id').column)} = %s")
 
 
+def _one_stimulus(sql: str, param: str) -> Stimulus | None:
+    columns, _ = _stimulus_read()
+    with connection.cursor() as cursor:
+        cursor.execute(sql, [param])
+        row = cursor.fetchone()
+    return None if row is None else columns.build(row)
+
+
 def stimulus_by_id(stimulus_id: str) -> Stimulus | None:
     """The stimulus, read in plain SQL (every media request asks: the ORM's compiling cost more than the
     read, vpl/model_rows.py)."""
-    columns, sql = _stimulus_read()
-    with connection.cursor() as cursor:
-        cursor.execute(sql, [stimulus_id])
-        row = cursor.fetchone()
-    return None if row is None else columns.build(row)
+    return _one_stimulus(_stimulus_read()[1], stimulus_id)
 
 
 def stimulus_by_alias(alias_id: str) -> Stimulus | None:
     """The stimulus a StimulusAlias stands for (a repeated trial's link), or None."""
-    columns, _ = _stimulus_read()
-    with connection.cursor() as cursor:
-        cursor.execute(_alias_read(), [alias_id])
-        row = cursor.fetchone()
-    return None if row is None else columns.build(row)
+    return _one_stimulus(_alias_read(), alias_id)
 
 
 def media_etag(stimulus: Stimulus, url_id: str) -> str:

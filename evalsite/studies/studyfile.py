@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import yaml
 
-from stimuli.names import set_name_problem
+from stimuli.names import SLUG_CHARS, set_name_problem
 
 from .kinds import OptionError, get_kind, kind_names
 from .kinds.base import yaml_hint
@@ -42,7 +42,6 @@ TEXT_KEYS = ("consent", "instructions")
 # Codes are what a rater gets at the end: dump_study writes them only when asked (--with-codes), so a
 # study file can be shared or pre-registered without handing out the code that claims payment.
 SECRET_KEYS = ("completion_code", "screenout_code")
-SLUG_CHARS = set("abcdefghijklmnopqrstuvwxyz0123456789-_")
 
 
 # --- errors -----------------------------------------------------------------------------------------
@@ -201,8 +200,8 @@ def validate(data: dict, lines: dict[str, int], source: str = "study file") -> S
     stimulus_set = design.get("stimulus_set")
     if not isinstance(stimulus_set, str) or not stimulus_set:
         problem("design.stimulus_set", "the name of the stimulus set (import_stimuli --set NAME) is required")
-    elif set_name_problem(stimulus_set):
-        problem("design.stimulus_set", set_name_problem(stimulus_set))
+    elif set_problem := set_name_problem(stimulus_set):
+        problem("design.stimulus_set", set_problem)
     seed = design.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         problem("design.seed", f"must be a whole number 0..2^63-1, got {seed!r}")

@@ -19,6 +19,14 @@ def small_mp4(tmp_path_factory):
     return make_mp4(tmp_path_factory.mktemp("mp4") / "clip.mp4")
 
 
+def mp4_head(data):
+    """The bytes of an MP4 before its first sample: ftyp, moov and the mdat box header."""
+    pos = 0
+    while data[pos + 4:pos + 8] != b"mdat":
+        pos += int.from_bytes(data[pos:pos + 4], "big")
+    return data[:pos + 8]
+
+
 def ffmpeg(*args):
     subprocess.run(["ffmpeg", "-nostdin", "-v", "error", "-y", *map(str, args)], check=True)
 

@@ -1,13 +1,12 @@
 """stimuli.mp4_samples: one sample table for an item's MP4s, the decoded pictures and sound unchanged."""
 import json
-import struct
 import subprocess
 
 import pytest
 
 from stimuli.mp4_samples import NoVideoTrack, SampleLayoutError, equalize, filler, read_tracks
 
-from .conftest import ffmpeg, make_audio
+from .conftest import ffmpeg, make_audio, mp4_head
 
 # As synthesis.render.video encodes: no B-frames, no scene-cut key frames, bit-exact, no metadata.
 ENCODE = ["-c:v", "libx264", "-bf", "0", "-sc_threshold", "0", "-pix_fmt", "yuv420p", "-c:a", "aac", "-b:a", "128k",
@@ -42,16 +41,6 @@ def streams(path):
     return info
 
 
-def head(data):
-    """The bytes before the first sample: ftyp, moov and the mdat box header."""
-    pos = 0
-    while True:
-        size, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        if kind == b"mdat":
-            return data[:pos + 8]
-        pos += size
-
-
 def test_filler_nal_units_are_exact():
     assert filler(6, 4) == bytes.fromhex("00000002 0c 80")
     assert filler(9, 4) == bytes.fromhex("00000005 0c ffffff 80")
@@ -75,7 +64,7 @@ def test_equalised_files_share_every_byte_but_the_samples_and_decode_as_before(t
     files, folder = two_conditions
     out = equalize(files)
     assert len({len(data) for data in out.values()}) == 1
-    assert len({head(data) for data in out.values()}) == 1           # moov (stsz, stco, btrt ...) identical
+    assert len({mp4_head(data) for data in out.values()}) == 1           # moov (stsz, stco, btrt ...) identical
     for name, data in out.items():
         (tmp_path / f"{name}.mp4").write_bytes(data)
         assert decoded(tmp_path / f"{name}.mp4") == decoded(folder / f"{name}.mp4")  # pictures and sound

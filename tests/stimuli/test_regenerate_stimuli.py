@@ -15,6 +15,8 @@ from stimuli.plan import CONDITIONS
 from stimuli.models import Stimulus, StimulusSet
 from synthesis.features.cache import file_digest
 
+from .conftest import mp4_head
+
 # The mark makes pytest-django create the test database; the build itself commits from a subprocess.
 pytestmark = [pytest.mark.slow, pytest.mark.django_db]
 ROOT = Path(__file__).resolve().parents[2]
@@ -226,14 +228,6 @@ def check_each_sentence_s_videos_have_one_size_and_identical_headers(story):
             assert all(info == probes[0] for info in probes)
     for row in rows.values():
         assert probe(build.videos / row.file_name)["format"]["duration"]  # padded, still a readable mp4
-
-
-def mp4_head(data):
-    """The bytes before the first sample: ftyp, moov and the mdat box header."""
-    pos = 0
-    while data[pos + 4:pos + 8] != b"mdat":
-        pos += int.from_bytes(data[pos:pos + 4], "big")
-    return data[:pos + 8]
 
 
 def test_a_killed_build_resumes_and_stays_complete_repairable_and_blind(story):

@@ -221,11 +221,9 @@ def condition_list(key, value):
 
 def language_code(key, value):
     """"" (the rater's browser picks) or a language the site ships (settings.LANGUAGES)."""
-    from django.conf import settings
-
     if value in (None, "", "auto"):
         return ""
-    codes = [code for code, _ in settings.LANGUAGES]
+    codes = shipped_languages()
     if value not in codes:
         raise OptionError(key, f"must be one of {', '.join(codes)} (or empty: the browser picks), got {value!r}")
     return value
