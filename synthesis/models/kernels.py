@@ -138,15 +138,15 @@ LANES = 8   # at least this many sequences: their recursions advance together
 
 
 class LanePlan:
-    """Many sequences as the lanes of one recursion, and that recursion's work arrays.
+    """Many sequences as the lanes of one recursion, and that recursion's work array.
 
     The sequences, longest first, are the lanes: step t holds the n_t sequences longer than t, and the
     frames are laid out as columns, step after step: column ``offsets[t] + l`` is lane l's frame t, which
     is frame ``order[offsets[t] + l]`` of the stacked sequences. Per-state arrays are (K, N) in that order,
     so each state's row at step t is one contiguous run over the lanes (the inner loops vectorise) and no
     padding is computed. EM lays its features out in this order for the whole fit (``DBN.fit``), so the
-    densities arrive in it and the posteriors leave in it, with no reordering per iteration; the work
-    arrays are kept for the fit too (fresh N x K arrays every iteration cost ~10,000 page faults an
+    densities arrive in it and the posteriors leave in it, with no reordering per iteration; the alpha
+    array is kept for the fit too (fresh N x K arrays every iteration cost ~10,000 page faults an
     iteration once the C allocator hands freed memory back to the system).
     """
 
@@ -157,27 +157,23 @@ class LanePlan:
         self.offsets = np.concatenate([[0], np.cumsum(self.active)]).astype(np.int64)
         step = np.repeat(np.arange(len(self.active)), self.active)
         self.order = starts[:-1][lanes][np.arange(len(step)) - self.offsets[step]] + step
-        size = (n_states, int(starts[-1]))
-        self.alpha, self.weighted, self.gamma = np.empty(size), np.empty(size), np.empty(size)
+        self.alpha = np.empty((n_states, int(starts[-1])))
 
     def forward_backward(self, log_obs: np.ndarray, startprob: np.ndarray, transmat: np.ndarray,
                          want_stats: bool = True):
         """Smoothed gamma (Eq 3), the summed pairwise posteriors xi (Eq 12; zeros unless ``want_stats``) and
-        gamma_1, for log_obs (K, N) in this plan's order, which is overwritten (with the scaled densities).
+        gamma_1, for log_obs (K, N) in this plan's order, which is overwritten: it returns as gamma.
 
-        Returns (loglik, gamma (K, N) in this plan's order, xi_sum (K, K), first_sum (K,)); gamma is this
-        plan's work array, overwritten by the next call.
+        Returns (loglik, gamma (K, N) in this plan's order: log_obs itself, xi_sum (K, K), first_sum (K,)).
         """
         if log_obs.shape != self.alpha.shape or not log_obs.flags.c_contiguous:
             # the kernels write through flat views, which a non-contiguous array would copy
             raise ValueError(f"log_obs must be a C-contiguous {self.alpha.shape} array, got {log_obs.shape}")
         shift = _shift_columns(log_obs)
         np.exp(log_obs, out=log_obs)
-        scale, first = _lanes_kernel(log_obs, self.alpha, self.weighted, self.gamma, self.active, self.offsets,
-                                     startprob, transmat)
-        # xi_t(i, j) = alpha_t(i) A_ij O_t+1(j) beta_t+1(j) / c_t+1, summed over t and lanes as one product
-        xi = (self.alpha @ self.weighted.T) * transmat if want_stats else np.zeros_like(transmat)
-        return float(np.log(scale).sum() + shift.sum()), self.gamma, xi, first
+        scale, first, xi = _lanes_kernel(log_obs, self.alpha, self.active, self.offsets, startprob, transmat,
+                                         want_stats)
+        return float(np.log(scale).sum() + shift.sum()), log_obs, xi, first
 
 
 def _lanes_forward_backward(log_obs, starts, startprob, transmat, want_stats):
@@ -237,23 +233,62 @@ def _mix(row, flat, start, N, n, coef):
         k += 1
 
 
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _pair_sums(xi, alpha, start, N, w, L, n):
+    """xi[i, j] += sum_l alpha[i N + start + l] w[j L + l] for l < n: step t's share of Eq 12 (before the
+    factor A_ij), from alpha_t and w = O_t+1 beta_t+1 / c_t+1 while both are in cache. Four j at a time,
+    so each alpha value loaded serves four sums; reassociation lets the compiler split the sums across SIMD
+    lanes (xi is a sum over every frame, in no order the scalar kernels share: a matrix product there)."""
+    K = xi.shape[0]
+    for i in range(K):
+        a = alpha[i * N + start:i * N + start + n]
+        j = 0
+        while j + 4 <= K:
+            b0, b1 = w[j * L:j * L + n], w[(j + 1) * L:(j + 1) * L + n]
+            b2, b3 = w[(j + 2) * L:(j + 2) * L + n], w[(j + 3) * L:(j + 3) * L + n]
+            s0 = s1 = s2 = s3 = 0.0
+            for l in range(n):
+                x = a[l]
+                s0 += x * b0[l]
+                s1 += x * b1[l]
+                s2 += x * b2[l]
+                s3 += x * b3[l]
+            xi[i, j] += s0
+            xi[i, j + 1] += s1
+            xi[i, j + 2] += s2
+            xi[i, j + 3] += s3
+            j += 4
+        while j < K:
+            b = w[j * L:j * L + n]
+            acc = 0.0
+            for l in range(n):
+                acc += a[l] * b[l]
+            xi[i, j] += acc
+            j += 1
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, transmat):
+def _lanes_kernel(obs2, alpha2, active, offsets, startprob, transmat, want_stats):
     """Forward (Eqs 4, 6) and backward over the lanes of a LanePlan, each lane in the scalar kernels'
-    order of operations. obs (K, N) holds the scaled densities; alpha, weighted and gamma (K, N) are
-    written: the normalised alpha, O_t+1 beta_t+1 / c_t+1 at step t's columns (zero for lanes that end at
-    t), and gamma. Returns (the normalisers c_t (N,), first (K,)).
+    order of operations. obs (K, N) holds the scaled densities and is overwritten with gamma (Eq 3): step
+    t's densities are last read by step t - 1's backward pass, which makes O_t beta_t / c_t from them
+    first, so gamma_t takes their place. alpha (K, N) is written with the normalised alpha. The pairwise
+    sums (Eq 12) are taken step by step (_pair_sums) while alpha_t and O_t+1 beta_t+1 / c_t+1 are in cache,
+    so neither the latter nor gamma needs an N x K array of its own, nor a pass through memory after the
+    recursion. Returns (the normalisers c_t (N,), first (K,), xi (K, K); zeros unless want_stats).
     The arrays are read through flat 1-D views, state k's run at step t being [k N + o_t, k N + o_t + n_t):
     the compiler vectorises loops over such views, not over slices of 2-D arrays."""
     K, N = obs2.shape
-    obs, alpha, weighted, gamma = obs2.ravel(), alpha2.ravel(), weighted2.ravel(), gamma2.ravel()
+    obs, alpha = obs2.ravel(), alpha2.ravel()
     transmat_t = np.ascontiguousarray(transmat.T)
     L = active[0]
     T = len(active)
     scale = np.empty(N)
     first = np.zeros(K)
+    xi = np.zeros((K, K))
     beta = np.empty(K * L)
     new = np.empty(K * L)
+    w = np.empty(K * L)   # O_t+1 beta_t+1 / c_t+1, lane by lane, made at step t + 1 for step t
     c = np.empty(L)
     for t in range(T):
         n, o = active[t], offsets[t]
@@ -288,39 +323,42 @@ def _lanes_kernel(obs2, alpha2, weighted2, gamma2, active, offsets, startprob, t
         n, o = active[t], offsets[t]
         n1 = active[t + 1] if t + 1 < T else 0
         if n1 > 0:
-            o1 = offsets[t + 1]
-            inv, s1 = c[:n1], scale[o1:o1 + n1]
-            for l in range(n1):
-                inv[l] = 1.0 / s1[l]
-            for j in range(K):
-                wj, oj, bj = weighted[j * N + o:j * N + o + n1], obs[j * N + o1:j * N + o1 + n1], beta[j * L:j * L + n1]
-                for l in range(n1):
-                    wj[l] = oj[l] * bj[l] * inv[l]
             for i in range(K):
-                _mix(new[i * L:i * L + n1], weighted, o, N, n1, transmat[i])
+                _mix(new[i * L:i * L + n1], w, 0, L, n1, transmat[i])
+            if want_stats:
+                _pair_sums(xi, alpha, o, N, w, L, n1)
         # the sequences that end at t start from beta = 1 and have no next frame
         if n1 < n:
             for k in range(K):
                 new[k * L + n1:k * L + n] = 1.0
-                weighted[k * N + o + n1:k * N + o + n] = 0.0
         beta, new = new, beta
+        if t > 0:
+            inv, st = c[:n], scale[o:o + n]
+            for l in range(n):
+                inv[l] = 1.0 / st[l]
+            for j in range(K):
+                wj, oj, bj = w[j * L:j * L + n], obs[j * N + o:j * N + o + n], beta[j * L:j * L + n]
+                for l in range(n):
+                    wj[l] = oj[l] * bj[l] * inv[l]
         tot = c[:n]
         tot[:] = 0.0
         for k in range(K):
-            gk, bk, ak = gamma[k * N + o:k * N + o + n], beta[k * L:k * L + n], alpha[k * N + o:k * N + o + n]
+            gk, bk, ak = obs[k * N + o:k * N + o + n], beta[k * L:k * L + n], alpha[k * N + o:k * N + o + n]
             for l in range(n):
                 gk[l] = bk[l] * ak[l]
                 tot[l] += gk[l]
         for l in range(n):
             tot[l] = 1.0 / tot[l]
         for k in range(K):
-            gk = gamma[k * N + o:k * N + o + n]
+            gk = obs[k * N + o:k * N + o + n]
             for l in range(n):
                 gk[l] *= tot[l]
         if t == 0:
             for k in range(K):
-                first[k] += gamma[k * N + o:k * N + o + n].sum()
-    return scale, first
+                first[k] += obs[k * N + o:k * N + o + n].sum()
+    if want_stats:
+        xi *= transmat
+    return scale, first, xi
 
 
 @njit(cache=True, nogil=True)

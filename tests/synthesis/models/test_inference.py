@@ -198,6 +198,11 @@ def test_many_sequences_equal_one_at_a_time():
     np.testing.assert_array_equal(gamma, np.concatenate([p[1] for p in parts]))
     np.testing.assert_allclose(xi, sum(p[2] for p in parts), rtol=1e-13)
     np.testing.assert_allclose(first, sum(p[3] for p in parts), rtol=1e-14)
+    # the pairwise sums are taken inside the recursion (kernels._pair_sums), only when asked for
+    ll_, gamma_, xi_, first_ = kernels.chain_forward_backward(log_obs_, starts, startprob, transmat, False)
+    assert ll_ == ll and not xi_.any()
+    np.testing.assert_array_equal(gamma_, gamma)
+    np.testing.assert_array_equal(first_, first)
 
 
 def test_a_lane_plans_work_arrays_carry_nothing_between_calls():
