@@ -24,6 +24,8 @@ from jinja2 import Environment, Template, TemplateSyntaxError, nodes
 from jinja2.ext import Extension
 from markupsafe import Markup
 
+from vpl.csrf_token import csrf_input
+
 from .i18n import study_text, trial_script_texts
 
 
@@ -165,7 +167,9 @@ def static_url(path: str) -> str:
 def environment(**options) -> Environment:
     """The Environment Django's Jinja2 backend builds (settings.TEMPLATES names this)."""
     env = TranslatedEnvironment(extensions=[DjangoTranslationTags], **options)
+    # csrf_field(request): Django's csrf_input with one random read instead of 32 (vpl/csrf_token.py)
     env.globals.update(static=static_url, get_language=get_language, stimulus_element=stimulus_element,
+                       csrf_field=csrf_input,
                        trial_foot=trial_foot, trial_texts=lambda: json_script(trial_script_texts(), "trial-text"))
     env.filters["studytext"] = study_text
     return env

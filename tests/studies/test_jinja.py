@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 from django.template import engines
 from django.template import Context, Template
+from django.test import RequestFactory
 from django.utils import translation
 from django.utils.translation.template import templatize
 from jinja2 import TemplateSyntaxError, nodes
@@ -109,7 +110,7 @@ def test_a_page_and_the_templates_it_extends_and_imports_share_its_language(env)
         page = env.get_template("studies/preference_trial.html").render(
             videos=[{"label": "A", "url": "/m/1"}, {"label": "B", "url": "/m/2"}], media_kind="video",
             trial={"session": 1, "practice": False}, answered=1, total=4, percent=25, prefetch=[], client="{}",
-            question="", allow_none=False)
+            question="", allow_none=False, request=RequestFactory().get("/"))
     assert "Absenden" in page and "A abspielen" in page   # the page's own, the macro's (imported)
     assert 'lang="de"' in page   # trial_base's block, from page.html (extended)
     assert "Submit" not in page and "Play A" not in page
