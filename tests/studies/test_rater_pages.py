@@ -92,6 +92,41 @@ def test_trial_page_prefetches_the_next_trials_video(client, small_set):
     assert f'<link rel="prefetch" href="{reverse("stimulus_media", args=[second.stimulus_id])}"' in page
 
 
+def test_a_trial_page_gives_a_form_token_for_the_cookie_and_leaves_the_cookie_alone(small_set):
+    """The trial page's token (vpl/csrf_token.py) is one Django's CSRF check takes for the browser's cookie;
+    the cookie is set where the browser has none and not sent again where it has one."""
+    import json
+    import re
+    import uuid
+
+    from django.test import Client
+
+    client = Client(enforce_csrf_checks=True)
+    study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
+    _, rater = enter(client, study)
+    form = client.get(reverse("rater_home", args=[rater.token])).content.decode()   # the consent form
+    secret = client.cookies["csrftoken"].value
+    token = re.search(r'name="csrfmiddlewaretoken" value="([^"]+)"', form).group(1)
+    client.post(reverse("rater_consent", args=[rater.token]), {"agree": "yes", "csrfmiddlewaretoken": token})
+    form = client.get(reverse("rater_home", args=[rater.token])).content.decode()
+    token = re.search(r'name="csrfmiddlewaretoken" value="([^"]+)"', form).group(1)
+    client.post(reverse("rater_start", args=[rater.token]), {"csrfmiddlewaretoken": token})
+    page = client.get(reverse("rater_home", args=[rater.token]))
+    assert "trial-data" in page.content.decode() and "csrftoken" not in page.cookies
+    token = re.search(r'name="csrfmiddlewaretoken" value="([^"]+)"', page.content.decode()).group(1)
+    assert token[32:] != secret
+    trial = next_trial(Rater.objects.get(pk=rater.pk))
+    url = reverse("rater_answer", args=[rater.token, trial.pk])
+    body = json.dumps({"key": str(uuid.uuid4()), "played_to_end": True, "response_time_ms": 1200,
+                       **({"score": 2.5} if trial.stimulus_id else {"side": "left"})})
+    assert client.post(url, body, content_type="application/json", headers={"X-CSRFToken": token[:-1] + "0"}
+                       ).status_code == 403
+    assert client.post(url, body, content_type="application/json", headers={"X-CSRFToken": token}).status_code == 201
+    fresh = Client(enforce_csrf_checks=True)   # a browser without the cookie gets one with the page
+    page = fresh.get(reverse("rater_home", args=[rater.token]))
+    assert "csrftoken" in page.cookies and page.cookies["csrftoken"].value != secret
+
+
 def statements(captured):
     """The SQL statements of a request, without the savepoints the test's transaction adds."""
     return [q["sql"].split()[0] for q in captured.captured_queries

@@ -32,7 +32,7 @@ def test_djangos_middleware_takes_the_token():
     assert len(token) == 64 and set(token) <= set(CSRF_ALLOWED_CHARS)
     assert _unmask_cipher_token(token) == SECRET
     assert post_verdict(token) is None
-    assert request.META["CSRF_COOKIE_NEEDS_UPDATE"] is True   # the cookie is sent again, as get_token does
+    assert not request.META.get("CSRF_COOKIE_NEEDS_UPDATE")   # the cookie is left as it is
     tampered = token[:40] + ("a" if token[40] != "a" else "b") + token[41:]
     assert post_verdict(tampered).status_code == 403
     assert post_verdict(token, cookie="Z" * 32).status_code == 403
@@ -51,6 +51,7 @@ def test_without_a_cookie_djangos_own_get_token_makes_the_secret():
     token = csrf_token(request)
     secret = request.META["CSRF_COOKIE"]
     assert len(secret) == 32 and _unmask_cipher_token(token) == secret
+    assert request.META["CSRF_COOKIE_NEEDS_UPDATE"] is True   # so the response sets the cookie
     assert post_verdict(token, cookie=secret) is None
 
 
