@@ -23,6 +23,23 @@ from .tables import (NotComputed, clean_cmos, clean_mushra, clean_preferences, c
 
 SYNTHETIC_NOTE = "SYNTHETIC DATA: not IEMOCAP results"
 RATER_SETS = ("all_raters", "screened")
+# The kinds whose standard leaves the assessors its screening rejects out of the results: BS.1534-3's
+# post-screening (4.1.2) for MUSHRA, P.808's data screening for ACR and CCR (CMOS). Other studies (the
+# paper's rating and preference studies, which report every rater) keep all raters as the primary set.
+SCREENED_BY_STANDARD = {"mushra": "ITU-R BS.1534-3", "acr": "ITU-T P.808", "cmos": "ITU-T P.808"}
+
+
+def primary_set(exclude_screened: bool | None, kind: str, tables) -> tuple[str, str]:
+    """(the primary rater set, why): ``exclude_screened`` when given (True: screened, False: all raters),
+    else by the study's kind (SCREENED_BY_STANDARD) or, without one, by the tables analysed."""
+    if exclude_screened is not None:
+        return ("screened", "asked for (--exclude-screened)") if exclude_screened else \
+            ("all_raters", "asked for (--all-raters)")
+    kinds = {k for k in kind.split(",") if k} | {k for k in ("mushra", "cmos") if k in tables}
+    standards = sorted({SCREENED_BY_STANDARD[k] for k in kinds if k in SCREENED_BY_STANDARD})
+    if standards:
+        return "screened", f"{' and '.join(standards)} leave the raters screening excludes out of the results"
+    return "all_raters", "every rater, as the paper reports; the screened set is the sensitivity check"
 RATING_STEPS = ("anova", "summary", "tukey", "pairwise_t", "bootstrap", "rm_anova", "friedman_wilcoxon",
                 "mixed_model", "agreement")
 
@@ -122,7 +139,7 @@ def _labels(frames):
 
 
 def analyze(ratings=None, preferences=None, seed=0, n_boot=2000, tie_rule="exclude",
-            rules=screening.ScreeningRules(), exclude_screened=False, label="", synthetic=None,
+            rules=screening.ScreeningRules(), exclude_screened=None, label="", synthetic=None,
             drop_duplicates=False, *, mushra=None, cmos=None, questionnaire=None, conditions=None, pairs=None,
             kind="", design_hash="", preset="", score_range=None, mushra_rules=ms.MushraScreening()):
     """All analyses, with and without the screened-out raters. Frames are validated first (tables.clean_*).
@@ -130,6 +147,8 @@ def analyze(ratings=None, preferences=None, seed=0, n_boot=2000, tie_rule="exclu
     ``conditions``: the study's condition list (``{name, display, order, role}``), derived from the data when
     None; ``pairs``: the study's preference/CMOS pairs; ``kind``: the study kind; ``design_hash``: the study
     design's hash (carried into results.json and the report); ``score_range``: the rating scale.
+    ``exclude_screened``: which rater set is primary (figures, tables, headline); None: by the kind's
+    standard (primary_set).
     """
     raw = {"ratings": ratings, "preferences": preferences, "mushra": mushra, "cmos": cmos}
     if all(f is None for f in raw.values()):
@@ -178,10 +197,11 @@ def analyze(ratings=None, preferences=None, seed=0, n_boot=2000, tie_rule="exclu
     if synthetic is None:
         synthetic = "synthetic" in label.lower() or any("synthetic" in c.lower() for c in corpus_labels)
     kinds = [k for k in ("ratings", "preferences", "mushra", "cmos") if k in clean]
+    primary, primary_reason = primary_set(exclude_screened, kind, clean)
     results = {
         "meta": {"label": label or ", ".join(corpus_labels), "synthetic": bool(synthetic), "seed": seed,
                  "n_boot": n_boot, "tie_rule": tie_rule, "tie_rule_text": prefs.TIE_RULE_TEXT[tie_rule],
-                 "primary": "screened" if exclude_screened else "all_raters", "duplicates_dropped": dropped,
+                 "primary": primary, "primary_reason": primary_reason, "duplicates_dropped": dropped,
                  "kind": kind or ",".join(kinds), "tables": kinds + (["questionnaire"] if questionnaire is not None else []),
                  "design_hash": design_hash or "", "preset": "paper" if cset.paper else "",
                  "conditions": cset.as_list(), "pairs": [list(p) for p in cset.pairs],
@@ -572,7 +592,7 @@ def _as_text(obj):
 
 
 def build_report(ratings_df=None, preferences_df=None, out_dir="report", label="", seed=0, synthetic=None,
-                 exclude_screened=False, tie_rule="exclude", rules=screening.ScreeningRules(), n_boot=2000,
+                 exclude_screened=None, tie_rule="exclude", rules=screening.ScreeningRules(), n_boot=2000,
                  drop_duplicates=False, progress=None, **frames_and_design):
     """Analyse and write everything under out_dir; return the path of report.html.
 

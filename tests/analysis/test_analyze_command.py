@@ -31,6 +31,20 @@ def test_analyze_writes_the_report(csvs, tmp_path, capsys):
     assert (out / "report.pdf").exists() and (out / "tables" / "all_raters_preferences.csv").exists()
 
 
+def test_the_primary_rater_set_is_the_kinds_unless_asked(csvs, tmp_path):
+    """The paper's kinds report every rater by default; --exclude-screened and --all-raters choose, not both."""
+    common = ["--ratings", str(csvs[0]), "--bootstrap", "20"]
+    call_command("analyze", *common, "--out", str(tmp_path / "a"))
+    meta = json.loads((tmp_path / "a" / "results.json").read_text())["meta"]
+    assert meta["primary"] == "all_raters" and "every rater" in meta["primary_reason"]
+    assert f"({meta['primary_reason']})" in (tmp_path / "a" / "report.html").read_text()
+    call_command("analyze", *common, "--out", str(tmp_path / "b"), "--all-raters")
+    assert json.loads((tmp_path / "b" / "results.json").read_text())["meta"]["primary_reason"] == \
+        "asked for (--all-raters)"
+    with pytest.raises(CommandError, match="not allowed with argument"):
+        call_command("analyze", *common, "--out", str(tmp_path / "c"), "--all-raters", "--exclude-screened")
+
+
 def test_analyze_names_file_line_and_column(csvs, tmp_path):
     lines = csvs[0].read_text().splitlines()
     header = lines[0].split(",")

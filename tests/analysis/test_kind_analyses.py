@@ -159,3 +159,25 @@ def test_without_a_condition_list_mushra_roles_come_from_the_export():
     roles = {c["name"]: c["role"] for c in results["meta"]["conditions"]}
     assert roles == {"hidden_ref": "hidden_reference", "anchor35": "anchor", "sysA": "", "sysB": ""}
     assert results["screening"]["excluded_raters"] == ["p2"]
+
+
+def test_the_standards_kinds_report_the_screened_raters_by_default():
+    """BS.1534-3 (4.1.2) leaves the assessors post-screening rejects out of the results, P.808 the raters
+    who fail its checks: MUSHRA, ACR and CMOS studies make the screened set primary unless told otherwise;
+    the paper's kinds keep every rater."""
+    from evalsite.analysis.report import analyze
+
+    results = analyze(mushra=mushra_frame(), n_boot=20, conditions=CONDITIONS)
+    assert results["meta"]["primary"] == "screened" and "BS.1534-3" in results["meta"]["primary_reason"]
+    # p2 (hidden reference 85 on one page of four) is out of the primary means: p1, p3 and p4's 12 scores
+    href = results["screened"]["mushra"]["means"].set_index("condition").loc["hidden_ref"]
+    kept = [s[0] for rater, pages in SCORES.items() if rater != "p2" for s in pages]
+    assert href["n"] == 12 and href["mean"] == pytest.approx(np.mean(kept), rel=1e-12)
+    forced = analyze(mushra=mushra_frame(), n_boot=20, conditions=CONDITIONS, exclude_screened=False)
+    assert forced["meta"]["primary"] == "all_raters"
+    assert analyze(cmos=cmos_frame(), n_boot=20)["meta"]["primary"] == "screened"
+    rng = np.random.default_rng(3)
+    acr = pd.DataFrame([{"rater": r, "item": f"i{i}", "condition": c, "score": float(rng.integers(1, 6))}
+                        for r in "abcd" for i in range(4) for c in ("x", "y")])
+    assert analyze(ratings=acr, n_boot=20, kind="acr", score_range=(1, 5))["meta"]["primary"] == "screened"
+    assert analyze(ratings=acr, n_boot=20, kind="rating", score_range=(1, 5))["meta"]["primary"] == "all_raters"

@@ -102,8 +102,12 @@ class Command(BaseCommand):
                             help="analyse a study in the database instead of CSV (repeat for a rating and a "
                                  "preference study); labelled from its stimulus set and raters")
         parser.add_argument("--out", required=True, help="output folder")
-        parser.add_argument("--exclude-screened", action="store_true",
-                            help="make the screened rater set the primary analysis (both are always computed)")
+        primary = parser.add_mutually_exclusive_group()
+        primary.add_argument("--exclude-screened", dest="exclude_screened", action="store_const", const=True,
+                             help="make the screened rater set the primary analysis (both are always computed; "
+                                  "the default for MUSHRA, ACR and CMOS studies, whose standards say so)")
+        primary.add_argument("--all-raters", dest="exclude_screened", action="store_const", const=False,
+                             help="make every rater the primary analysis (the default for other studies)")
         parser.add_argument("--seed", type=whole(0, 2**63 - 1), default=0, help="seed of the rater bootstrap (recorded in the output)")
         parser.add_argument("--bootstrap", type=whole(10, 1_000_000), default=2000, help="bootstrap resamples")
         parser.add_argument("--label", default="", help='what the data are, e.g. "synthetic corpus demo-2012"; '
