@@ -55,6 +55,18 @@ def means(frame, conditions=None, level=0.95):
     return rt.condition_summary(frame, level=level, conditions=conditions)
 
 
+def item_means(frame, conditions=None, level=0.95):
+    """Per test item and condition: n, mean, SD and the t interval, as ``means`` (BS.1534-3, section 9:
+    the mean and its interval for each condition on each item as well as over all of them); items in
+    first-appearance order."""
+    parts = [means(rows, conditions=conditions, level=level).assign(item=item)
+             for item, rows in frame.groupby("item", sort=False)]
+    if not parts:
+        return pd.DataFrame(columns=["item", "condition", "n", "mean", "sd", "sem", "ci_low", "ci_high"])
+    table = pd.concat(parts, ignore_index=True)
+    return table[["item"] + [c for c in table.columns if c != "item"]]
+
+
 def within(frame, conditions=None):
     """Friedman over the rater x condition means, Wilcoxon signed-rank for each pair with Holm (ratings.py)."""
     return rt.friedman_wilcoxon(frame, conditions=conditions)

@@ -104,10 +104,12 @@ def analyze_preferences(preferences, tie_rule="exclude", conditions=None):
 
 
 def analyze_mushra(frame, conditions):
-    """MUSHRA: means with t intervals, Friedman and Wilcoxon (Holm) over the rater x condition means."""
+    """MUSHRA: means with t intervals (over all items and per item), Friedman and Wilcoxon (Holm) over the
+    rater x condition means."""
     names = conditions.names
     out = {"n_scores": len(frame), "n_raters": int(frame["rater"].nunique()), "n_items": int(frame["item"].nunique())}
     _run({"means": lambda: ms.means(frame, conditions=names),
+          "item_means": lambda: ms.item_means(frame, conditions=names),
           "friedman_wilcoxon": lambda: ms.within(frame, conditions=names)}, out, len(frame))
     return out
 
@@ -403,6 +405,8 @@ def section_tables(results, name):
     t = {}
     if "means" in m:
         t["mushra_means"] = m["means"]
+    if "item_means" in m:
+        t["mushra_item_means"] = m["item_means"]
     if "friedman" in m:
         t["mushra_friedman"], t["mushra_wilcoxon"] = _scalars(m["friedman"]), m["wilcoxon"]
     if t:

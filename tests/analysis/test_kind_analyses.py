@@ -181,3 +181,19 @@ def test_the_standards_kinds_report_the_screened_raters_by_default():
                         for r in "abcd" for i in range(4) for c in ("x", "y")])
     assert analyze(ratings=acr, n_boot=20, kind="acr", score_range=(1, 5))["meta"]["primary"] == "screened"
     assert analyze(ratings=acr, n_boot=20, kind="rating", score_range=(1, 5))["meta"]["primary"] == "all_raters"
+
+
+def test_mushra_means_per_item_with_t_intervals(tmp_path):
+    """BS.1534-3 (9): the mean and its t interval per condition on each item too, in the report's tables."""
+    build_report(None, None, tmp_path, n_boot=20, mushra=mushra_frame(), conditions=CONDITIONS)
+    table = pd.read_csv(tmp_path / "tables" / "screened_mushra_item_means.csv")
+    assert list(table["item"].unique()) == ["item0", "item1", "item2", "item3"] and len(table) == 16
+    for page in range(4):
+        for k, c in enumerate(CONDITIONS):
+            scores = [SCORES[r][page][k] for r in ("p1", "p3", "p4")]   # p2 is screened out
+            row = table[(table["item"] == f"item{page}") & (table["condition"] == c["name"])].iloc[0]
+            low, high = stats.t.interval(0.95, 2, loc=np.mean(scores), scale=stats.sem(scores))
+            assert row["n"] == 3 and row["mean"] == pytest.approx(np.mean(scores), rel=1e-12)
+            assert (row["ci_low"], row["ci_high"]) == pytest.approx((low, high), rel=1e-9)
+    everyone = pd.read_csv(tmp_path / "tables" / "all_raters_mushra_item_means.csv")
+    assert set(everyone["n"]) == {4}
