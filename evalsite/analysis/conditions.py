@@ -1,7 +1,7 @@
 """A study's conditions as analysis sees them: names in order, display names, roles, and the pairs compared.
 
 The shared contract (docs/own-study.md): a condition is ``{name, display, order, role}``, role one of
-"", "reference", "hidden_reference", "anchor". Given a list (the study file's), analysis uses its order and
+ROLES. Given a list (the study file's), analysis uses its order and
 display names; without one it derives the list from the data (first appearance, display = name). Labels that
 are all the paper's eight codes or names make the paper preset (its order, names and named comparisons).
 """
@@ -13,7 +13,8 @@ from typing import Iterable, Sequence
 
 from . import paper_preset
 
-ROLES = ("", "reference", "hidden_reference", "anchor")
+# low_anchor, mid_anchor: BS.1534-3's low- and mid-range anchors (the mid one is post-screened); anchor: any other
+ROLES = ("", "reference", "hidden_reference", "anchor", "low_anchor", "mid_anchor")
 
 
 @dataclass(frozen=True)

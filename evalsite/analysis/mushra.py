@@ -1,4 +1,4 @@
-"""MUSHRA (ITU-R BS.1534-3) analyses: post-screening on the hidden reference, means with CIs, Friedman and
+"""MUSHRA (ITU-R BS.1534-3) analyses: post-screening on the hidden reference and the mid-range anchor, means with CIs, Friedman and
 Wilcoxon signed-rank with Holm over the rater x condition means.
 
 Input: the mushra frame (one row per rater, page and condition: ``rater, trial_index, item, condition, role,
@@ -6,7 +6,6 @@ score`` 0..100, ``played``), cleaned by ``tables.clean_mushra``.
 """
 from dataclasses import asdict, dataclass
 
-import numpy as np
 import pandas as pd
 
 from . import ratings as rt
@@ -14,39 +13,52 @@ from . import ratings as rt
 
 @dataclass(frozen=True)
 class MushraScreening:
-    """BS.1534-3 post-screening: exclude an assessor who rates the hidden reference below ``reference_below`` on
-    more than ``max_share`` of the items (the Recommendation's 90 and 15%). Both configurable."""
+    """BS.1534-3 post-screening (4.1.2): exclude an assessor who rates the hidden reference below
+    ``reference_below``, or the mid-range anchor above ``mid_anchor_above``, on more than ``max_share`` of the
+    items (the Recommendation's 90, 90 and 15%). All configurable."""
     reference_below: float = 90.0
     max_share: float = 0.15
+    mid_anchor_above: float = 90.0
 
     def describe(self):
         return (f"BS.1534 post-screening: a rater is excluded who scored the hidden reference below "
-                f"{self.reference_below:g} on more than {100 * self.max_share:g}% of the items.")
+                f"{self.reference_below:g}, or the mid-range anchor above {self.mid_anchor_above:g}, on more "
+                f"than {100 * self.max_share:g}% of the items.")
 
     def as_dict(self):
         return asdict(self)
 
 
-def post_screening(frame, hidden_reference, rules=MushraScreening()):
-    """One row per rater: items with a hidden reference, how many scored below the threshold, the share, and
-    ``excluded``. ``hidden_reference``: the condition names with role hidden_reference (or the frame's role)."""
-    is_ref = frame["condition"].isin(hidden_reference)
+def _items_past(frame, names, role, past, largest):
+    """Per rater: the items showing a condition of ``role`` (or named in ``names``) and how many of them
+    scored past the threshold (``past(score)``), the page's lowest score of it (largest=False) or highest."""
+    is_it = frame["condition"].isin(names)
     if "role" in frame:
-        is_ref |= frame["role"] == "hidden_reference"
-    ref = frame[is_ref]
+        is_it |= frame["role"] == role
+    rows = frame[is_it]
     raters = pd.Index(sorted(frame["rater"].unique()), name="rater")
-    if not len(ref):
-        out = pd.DataFrame(index=raters, data={"reference_items": 0, "reference_below": 0, "share_below": np.nan,
-                                               "excluded": False})
-        return out.reset_index()
-    per_page = ref.groupby(["rater", "trial_index"])["score"].min()  # one hidden reference per page
-    below = (per_page < rules.reference_below).groupby(level="rater").agg(["size", "sum"])
-    below = below.reindex(raters, fill_value=0)
-    out = pd.DataFrame({"reference_items": below["size"].astype(int), "reference_below": below["sum"].astype(int)},
-                       index=raters)
+    if not len(rows):
+        return pd.DataFrame({"size": 0, "sum": 0}, index=raters)
+    per_page = rows.groupby(["rater", "trial_index"])["score"]
+    per_page = per_page.max() if largest else per_page.min()
+    return past(per_page).groupby(level="rater").agg(["size", "sum"]).reindex(raters, fill_value=0)
+
+
+def post_screening(frame, hidden_reference, rules=MushraScreening(), mid_anchor=()):
+    """One row per rater: items with a hidden reference, how many scored below the threshold, the share; the
+    same for the mid-range anchor scored above its threshold; and ``excluded``. ``hidden_reference`` and
+    ``mid_anchor``: the condition names with those roles (or the frame's role column, hidden_reference and
+    mid_anchor). Without a mid-range anchor only the hidden reference's rule applies."""
+    ref = _items_past(frame, hidden_reference, "hidden_reference", lambda s: s < rules.reference_below, False)
+    anchor = _items_past(frame, mid_anchor, "mid_anchor", lambda s: s > rules.mid_anchor_above, True)
+    out = pd.DataFrame({"reference_items": ref["size"].astype(int), "reference_below": ref["sum"].astype(int),
+                        "mid_anchor_items": anchor["size"].astype(int), "mid_anchor_above": anchor["sum"].astype(int)},
+                       index=ref.index)
     out["share_below"] = out["reference_below"] / out["reference_items"].where(out["reference_items"] > 0)
-    out["excluded"] = out["share_below"] > rules.max_share
-    return out.reset_index()
+    out["share_above"] = out["mid_anchor_above"] / out["mid_anchor_items"].where(out["mid_anchor_items"] > 0)
+    out["excluded"] = (out["share_below"] > rules.max_share) | (out["share_above"] > rules.max_share)
+    return out.reset_index()[["rater", "reference_items", "reference_below", "share_below", "mid_anchor_items",
+                              "mid_anchor_above", "share_above", "excluded"]]
 
 
 def means(frame, conditions=None, level=0.95):

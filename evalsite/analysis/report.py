@@ -183,7 +183,8 @@ def analyze(ratings=None, preferences=None, seed=0, n_boot=2000, tie_rule="exclu
     screened = screening.screen_raters(rated, compared, rules)
     screen_summary = screening.summary(screened, rules, rated, compared)
     if "mushra" in clean:
-        post = ms.post_screening(screening.data_rows(clean["mushra"]), cset.with_role("hidden_reference"), mushra_rules)
+        post = ms.post_screening(screening.data_rows(clean["mushra"]), cset.with_role("hidden_reference"), mushra_rules,
+                                 mid_anchor=cset.with_role("mid_anchor"))
         screened = screened.merge(post.rename(columns={"excluded": "bs1534_excluded"}), on="rater", how="left")
         hit = screened["bs1534_excluded"].fillna(False).astype(bool)
         screened.loc[hit, "reasons"] = screened.loc[hit, "reasons"].map(
@@ -194,6 +195,8 @@ def analyze(ratings=None, preferences=None, seed=0, n_boot=2000, tie_rule="exclu
         screen_summary["mushra_rules"] = mushra_rules.as_dict()
         screen_summary["checks_available"]["BS.1534 post-screening"] = bool(cset.with_role("hidden_reference")) or \
             bool((clean["mushra"]["role"] == "hidden_reference").any())
+        screen_summary["checks_available"]["BS.1534 mid-range anchor"] = bool(cset.with_role("mid_anchor")) or \
+            bool((clean["mushra"]["role"] == "mid_anchor").any())
     excluded = set(screened.loc[screened["excluded"], "rater"])
     corpus_labels = sorted({str(v) for f in clean.values() if "corpus" in f for v in f["corpus"].unique() if str(v)})
     if synthetic is None:

@@ -80,7 +80,8 @@ def design_kwargs(studies):
     if screening:  # the study file's BS.1534 thresholds (design.mushra.screening)
         extra["mushra_rules"] = MushraScreening(
             reference_below=float(screening.get("hidden_reference_min", MushraScreening.reference_below)),
-            max_share=float(screening.get("max_fraction_below", MushraScreening.max_share)))
+            max_share=float(screening.get("max_fraction_below", MushraScreening.max_share)),
+            mid_anchor_above=float(screening.get("mid_anchor_max", MushraScreening.mid_anchor_above)))
     return {**extra, "conditions": conditions, "pairs": pairs, "kind": ",".join(d["kind"] for d in designs),
             "design_hash": hashes[0] if len(hashes) == 1 else "; ".join(f"{s.slug}: {h}" for s, h in zip(studies, hashes)),
             "score_range": score_range}

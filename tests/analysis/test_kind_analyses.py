@@ -64,6 +64,27 @@ def test_post_screening_excludes_raters_below_90_on_more_than_15_percent_of_item
     assert not loose.set_index("rater")["excluded"].any()
 
 
+def test_post_screening_excludes_raters_scoring_the_mid_range_anchor_above_90_on_more_than_15_percent():
+    # Worked by hand (BS.1534-3 4.1.2, the second rule): m1 scores the mid anchor above 90 on 1 of 10 items
+    # (10%): kept; m2 on 2 of 10 (20%): excluded; m3 on exactly 3 of 20 (15%): kept; 90 itself is not above.
+    rows = []
+    for rater, mid in {"m1": [50] * 9 + [95], "m2": [50] * 8 + [91, 99], "m3": [60] * 17 + [92, 93, 94],
+                       "m4": [90] * 6}.items():
+        for i, score in enumerate(mid):
+            rows.append({"rater": rater, "trial_index": i, "condition": "href", "role": "hidden_reference", "score": 100})
+            rows.append({"rater": rater, "trial_index": i, "condition": "mid", "role": "mid_anchor", "score": score})
+    verdict = ms.post_screening(pd.DataFrame(rows), ["href"], mid_anchor=["mid"]).set_index("rater")
+    assert verdict["mid_anchor_items"].to_dict() == {"m1": 10, "m2": 10, "m3": 20, "m4": 6}
+    assert verdict["mid_anchor_above"].to_dict() == {"m1": 1, "m2": 2, "m3": 3, "m4": 0}
+    assert verdict["excluded"].to_dict() == {"m1": False, "m2": True, "m3": False, "m4": False}
+    assert (verdict["reference_below"] == 0).all()
+    without = ms.post_screening(pd.DataFrame(rows).assign(role=lambda f: f["role"].replace("mid_anchor", "anchor")),
+                                ["href"])
+    assert not without["excluded"].any() and (without["mid_anchor_items"] == 0).all()   # a plain anchor: no rule
+    strict = ms.post_screening(pd.DataFrame(rows), ["href"], ms.MushraScreening(mid_anchor_above=55), ["mid"])
+    assert strict.set_index("rater")["excluded"].to_dict() == {"m1": False, "m2": True, "m3": True, "m4": True}
+
+
 def test_mushra_means_friedman_and_wilcoxon_holm():
     frame = clean_mushra(mushra_frame(), conditions=condition_set(CONDITIONS))
     names = condition_set(CONDITIONS).names

@@ -77,7 +77,26 @@ def test_the_study_files_bs1534_thresholds_reach_the_screening(db, client, tmp_p
     call_command("analyze", "--study", study.slug, "--out", str(out), "--bootstrap", "20")
     results = json.loads((out / "results.json").read_text())
     assert results["screening"]["excluded_raters"] == ["r000"]
-    assert results["screening"]["mushra_rules"] == {"reference_below": 97.0, "max_share": 0.15}
+    assert results["screening"]["mushra_rules"] == {"reference_below": 97.0, "max_share": 0.15,
+                                                    "mid_anchor_above": 90.0}
+    assert results["screening"]["checks_available"]["BS.1534 mid-range anchor"] is False   # no mid_anchor here
+
+
+def test_a_mid_range_anchor_scored_above_its_threshold_excludes_the_rater(db, client, tmp_path):
+    """BS.1534-3's second post-screening rule, with the study file's threshold (mid_anchor_max)."""
+    conditions = [dict(c, role="mid_anchor") if c["name"] == "c_anc" else c for c in MUSHRA_CONDITIONS]
+    study = make_study(make_item_set(), kind="mushra", slug="mushra-mid", conditions=conditions, practice=0,
+                       sessions=1, screening={"mid_anchor_max": 80})
+    take_mushra(client, study, "sharp", {"c_hid": 100, "c_anc": 80, "c_sysa": 70, "c_sysb": 45})  # 80 is not above
+    take_mushra(client, study, "blunt", {"c_hid": 100, "c_anc": 85, "c_sysa": 72, "c_sysb": 60})
+    out = tmp_path / "m"
+    call_command("analyze", "--study", study.slug, "--out", str(out), "--bootstrap", "20")
+    results = json.loads((out / "results.json").read_text())
+    assert results["screening"]["excluded_raters"] == ["r001"] and results["meta"]["primary"] == "screened"
+    assert results["screening"]["mushra_rules"]["mid_anchor_above"] == 80.0
+    assert results["screening"]["checks_available"]["BS.1534 mid-range anchor"] is True
+    row = {r["rater"]: r for r in results["screening_table"]}["r001"]
+    assert row["mid_anchor_above"] == row["mid_anchor_items"] > 0 and row["share_above"] == 1.0
 
 
 def test_acr_study_report_gives_mos_with_t_intervals(db, client, tmp_path):

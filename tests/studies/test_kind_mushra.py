@@ -49,6 +49,9 @@ def scores_for(trial, by_condition):
     ({"layout": "grid"}, "design.mushra.layout: must be one of switch, side_by_side"),
     ({"screening": {"hidden_reference_min": 120}}, "design.mushra.screening.hidden_reference_min"),
     ({"screening": {"max_fraction": 0.2}}, "design.mushra.screening: must be a mapping with"),
+    ({"screening": {"mid_anchor_max": -1}}, "design.mushra.screening.mid_anchor_max"),
+    ({"conditions": [dict(c, role="mid_anchor") if c["name"] in ("c_anc", "c_sysa") else c for c in MUSHRA_CONDITIONS]},
+     "design.conditions: at most one condition with role mid_anchor"),
     ({"repeats": 1}, "design.attention.repeats: must be 0 for MUSHRA"),
     ({"labels": ["Excellent", "Good"]}, "design.mushra.labels: must be a list of 5 texts"),
 ])

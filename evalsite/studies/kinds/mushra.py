@@ -2,7 +2,8 @@
 
 The study's conditions name the roles: exactly one ``reference`` (played from the labelled Reference
 button, not rated), one ``hidden_reference`` (a separate stimulus of the same content, rated among the
-others) and any number of ``anchor`` and plain conditions. Each page rates every non-reference condition
+others), at most one ``low_anchor`` and one ``mid_anchor`` (BS.1534-3's two anchors), any number of
+other ``anchor`` and plain conditions. Each page rates every non-reference condition
 of one item on a 0-100 slider with the five quality bands of BS.1534 (Excellent ... Bad); the rater
 switches freely between them, and every one must be played before the page can be submitted.
 
@@ -11,8 +12,9 @@ webMUSHRA does) and ``side_by_side`` (all videos visible at once, each with its 
 GENEA challenge's layout). The condition order on a page is drawn from the rater's seed and stored
 with the trial (``Trial.stimuli``), so the export and a rebuild show exactly what the rater saw.
 
-Post-screening (BS.1534-3 Sec. 4.1.2): a rater who rates the hidden reference below 90 on more than 15%
-of the items is excluded (evalsite/analysis/mushra.py); both thresholds are options (``screening``).
+Post-screening (BS.1534-3 Sec. 4.1.2): a rater who rates the hidden reference below 90, or the mid-range
+anchor (role ``mid_anchor``) above 90, on more than 15% of the items is excluded (evalsite/analysis/mushra.py);
+the thresholds are options (``screening``). ``low_anchor`` names the low-range anchor, ``anchor`` any other.
 """
 from .base import COMMON_OPTIONS, MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, one_of
 from ._labels import text_list, text_or_map
@@ -20,7 +22,9 @@ from .rating import stimulus_item
 
 BANDS = ["Excellent", "Good", "Fair", "Poor", "Bad"]  # 100-80, 80-60, 60-40, 40-20, 20-0
 LAYOUTS = ("switch", "side_by_side")
-SCREENING_KEYS = ("hidden_reference_min", "max_fraction_below")
+SCREENING_KEYS = ("hidden_reference_min", "mid_anchor_max", "max_fraction_below")
+# mid_anchor_max (90 when absent, evalsite/analysis/mushra.py) is not filled in: a default added to the
+# options would change the design hash of every MUSHRA study made before it.
 DEFAULT_SCREENING = {"hidden_reference_min": 90.0, "max_fraction_below": 0.15}
 LETTERS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
 
@@ -29,8 +33,11 @@ def screening(key, value):
     if not isinstance(value, dict) or set(value) - set(SCREENING_KEYS):
         raise OptionError(key, f"must be a mapping with {', '.join(SCREENING_KEYS)}")
     merged = {**DEFAULT_SCREENING, **value}
-    return {"hidden_reference_min": number(0, 100)(f"{key}.hidden_reference_min", merged["hidden_reference_min"]),
-            "max_fraction_below": number(0, 1)(f"{key}.max_fraction_below", merged["max_fraction_below"])}
+    out = {"hidden_reference_min": number(0, 100)(f"{key}.hidden_reference_min", merged["hidden_reference_min"]),
+           "max_fraction_below": number(0, 1)(f"{key}.max_fraction_below", merged["max_fraction_below"])}
+    if "mid_anchor_max" in merged:
+        out["mid_anchor_max"] = number(0, 100)(f"{key}.mid_anchor_max", merged["mid_anchor_max"])
+    return out
 
 
 def roles(config):
@@ -47,6 +54,10 @@ def roles(config):
     if len(hidden) != 1:
         raise OptionError("design.conditions", "needs exactly one condition with role hidden_reference (a separate "
                           f"stimulus of the reference's content, so its URL does not give it away), got {len(hidden)}")
+    for anchor in ("low_anchor", "mid_anchor"):
+        if sum(r == anchor for r in role.values()) > 1:
+            raise OptionError("design.conditions", f"at most one condition with role {anchor} (BS.1534-3's "
+                              "low- and mid-range anchors; other anchors take the role anchor)")
     rated = [c["name"] for c in conditions if c["role"] != "reference"]
     if len(rated) < 2:
         raise OptionError("design.conditions", "needs at least two rated conditions besides the reference")
@@ -70,8 +81,8 @@ class MushraKind(StudyKind):
         Option("question", "design.mushra", "Rate each video against the reference.", text_or_map(300)),
         Option("labels", "design.mushra", BANDS, text_list(5), "the five quality bands, Excellent (80-100) first"),
         Option("screening", "design.mushra", DEFAULT_SCREENING, screening,
-               "post-screening: exclude raters rating the hidden reference below hidden_reference_min on more "
-               "than max_fraction_below of the items"),
+               "post-screening: exclude raters rating the hidden reference below hidden_reference_min, or the "
+               "mid_anchor above mid_anchor_max (90), on more than max_fraction_below of the items"),
     ]
     media_fields = ["stimulus_id"]
     export_columns = [
