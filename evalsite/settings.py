@@ -105,6 +105,8 @@ MIDDLEWARE = [
     # The rater's browser picks the language unless the study names one (evalsite.studies.i18n).
     "django.middleware.locale.LocaleMiddleware",
     "django.middleware.common.CommonMiddleware",
+    # A rater POST's size, framing and type, refused before the CSRF check parses a form body (guards.py).
+    "evalsite.studies.guards.RaterBodyMiddleware",
     "django.middleware.csrf.CsrfViewMiddleware",
     "evalsite.middleware.AuthenticationMiddlewareExceptTokenPaths",
     "evalsite.middleware.MessageMiddlewareExceptTokenPaths",

@@ -5,7 +5,6 @@ from django.utils import timezone
 from django.views.decorators.http import require_POST
 
 from .assignment import study_config
-from .guards import limit_body
 from .i18n import use_study_language
 from .models import DONE, ENDED, INSTRUCTIONS, POST_QUESTIONS, PRE_QUESTIONS, QuestionnaireAnswer, Rater
 from .plain_sql import rater_or_404
@@ -25,7 +24,6 @@ def _next_state(phase):
 
 
 @require_POST
-@limit_body
 def rater_questionnaire(request, token):
     rater = rater_or_404(token)
     use_study_language(rater.study)

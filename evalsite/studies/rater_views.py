@@ -21,7 +21,6 @@ from vpl.opaque_urls import reverse_opaque
 
 from .answers import AnswerError, playback_screened_out, submit
 from .assignment import RaterTrials, StudyFull, admit, media_url_ids, reclaim_slot, study_config
-from .guards import limit_body
 from .kinds import get_kind
 from .models import (
     BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, POST_QUESTIONS, PRE_QUESTIONS, TRIALS, Invite, Rater, Study,
@@ -207,7 +206,6 @@ def _step(token, expected, change):
 
 
 @require_POST
-@limit_body
 def rater_consent(request, token):
     if request.POST.get("agree") != "yes":
         _rater(token)  # for its language
@@ -221,7 +219,6 @@ def rater_consent(request, token):
 
 
 @require_POST
-@limit_body
 def rater_start(request, token):
     def start(rater):
         rater.state = TRIALS
@@ -230,7 +227,6 @@ def rater_start(request, token):
 
 
 @require_POST
-@limit_body
 def rater_continue(request, token):
     rater = _rater(token)
     if rater.state == BREAK and _break_left(rater, study_config(rater.study)) > 0:
@@ -247,8 +243,9 @@ def _refuse_constant(name):
 
 
 @require_POST
-@limit_body
 def rater_answer(request, token, trial_id):
+    if request.content_type != "application/json":
+        return JsonResponse({"ok": False, "error": "an answer is sent as application/json"}, status=415)
     try:
         payload = json.loads(request.body or b"null", parse_constant=_refuse_constant)
     except (ValueError, UnicodeDecodeError, RecursionError):  # RecursionError: nesting thousands deep

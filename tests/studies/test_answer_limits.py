@@ -62,3 +62,31 @@ def test_past_the_per_rater_cap_answers_are_stored_with_the_log_dropped(client, 
     assert stored[2] == [{"type": "log_dropped", "events": 40, "bytes": size}]
     rater.refresh_from_db()
     assert rater.log_bytes == 2 * size + len(json.dumps(stored[2]))
+
+
+def test_multipart_chunked_and_oversized_bodies_are_refused_before_the_csrf_check_reads_them(rater, small_set):
+    """A multipart answer once reached the view with its body already parsed by the CSRF check (a 500), and a
+    multipart upload of any size was spooled to disk before the view's 413 (red-team finding). Now: 415 for
+    an answer that is not JSON; refused unread, whatever the token, 411 for a chunked body without a length,
+    413 and 400 by the declared length."""
+    from django.core.files.uploadedfile import SimpleUploadedFile
+    from django.test import Client
+
+    browser = Client(enforce_csrf_checks=True)
+    url = reverse("rater_answer", args=[rater.token, next_trial(rater).pk])
+    made_up = "a" * 32
+    browser.cookies["csrftoken"] = made_up
+    multipart = browser.post(url, {"csrfmiddlewaretoken": made_up, "f": SimpleUploadedFile("x.bin", b"x" * 1000)})
+    assert multipart.status_code == 415 and multipart.json()["error"] == "an answer is sent as application/json"
+    huge = browser.post(url, {"csrfmiddlewaretoken": made_up, "f": SimpleUploadedFile("x.bin", b"x" * 70000)})
+    assert huge.status_code == 413
+    body = json.dumps({"key": str(uuid.uuid4()), "played_to_end": True, "score": 2})
+    chunked = browser.generic("POST", url, body, content_type="application/json", HTTP_TRANSFER_ENCODING="chunked",
+                              CONTENT_LENGTH="")
+    assert chunked.status_code == 411 and "Content-Length" in chunked.json()["error"]
+    for declared, status in (("99999999", 413), ("-1", 400), ("1e3", 400)):
+        assert browser.generic("POST", url, body, content_type="application/json", CONTENT_LENGTH=declared
+                               ).status_code == status, declared
+    form = browser.post(url, {"csrfmiddlewaretoken": made_up, "score": "2"})   # not JSON: refused by the view
+    assert form.status_code == 415 and form.json()["error"] == "an answer is sent as application/json"
+    assert not Response.objects.exists()

@@ -64,7 +64,8 @@ def test_bad_answer_bodies_answer_4xx_and_store_nothing(client, rater):
         payloads.append({k: values[int(rng.integers(len(values)))] for k in ("key", "played_to_end", "score", "playback_failed")})
     for body in bodies + [json.dumps(p, allow_nan=True).encode() for p in payloads]:
         r = client.post(url, body, content_type="application/json")
-        assert r.status_code in (400, 201), (body[:80], r.status_code)
+        # (Django's test client sends no Content-Type with an empty body: not JSON, 415)
+        assert r.status_code in ((415,) if body == b"" else (400, 201)), (body[:80], r.status_code)
         if r.status_code == 201:  # a random payload that happened to be a valid playback failure
             Response.objects.filter(trial=trial).delete()
             rater.refresh_from_db()
