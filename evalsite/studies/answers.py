@@ -143,6 +143,25 @@ def response_json(response):
             "side": response.side, "playback_failed": response.playback_failed}
 
 
+# What a retry may change without being another answer: its log and timings (a resend carries the same
+# payload, but a page reloaded with its key kept may time the same choice differently).
+RETRY_MAY_DIFFER = ("key", "log", "response_time_ms", "page_time_ms", "played_to_end")
+
+
+def _stored_reply(stored, payload, trial, config, kind):
+    """The reply to an answer for a trial already answered: the stored answer when the payload is a retry of
+    it (the same key and the same answer), else 409 answered_elsewhere. A second tab holding the same key
+    (a duplicated tab copies sessionStorage) with another answer was told 200 while its answer was dropped.
+    A malformed retry is refused as any answer is (400)."""
+    if not _same_key(stored, payload):
+        raise AnswerError(409, ANSWERED_ELSEWHERE, "answered_elsewhere")
+    fields = _clean(trial, payload, config, kind)
+    if any(getattr(stored, name) != value for name, value in fields.items() if name not in RETRY_MAY_DIFFER):
+        raise AnswerError(409, "this trial was answered with this key but another answer: "
+                               "that first answer is the one kept", "answered_elsewhere")
+    return 200, response_json(stored)
+
+
 def _same_key(stored, payload):
     """Whether ``payload`` is a retry of the stored answer: the same key, however the UUID is spelled
     (upper case, braces, urn:uuid:, as _clean accepts it)."""
@@ -175,12 +194,12 @@ def submit(rater_token, trial_id, payload):
             return _submit(rater_token, trial_id, payload)
     except IntegrityError:
         # A concurrent request with this trial or key committed first: answer from what it stored.
-        stored = Response.objects.filter(trial_id=trial_id, trial__rater__token=rater_token).first()
+        stored = Response.objects.filter(trial_id=trial_id, trial__rater__token=rater_token) \
+            .select_related("trial__rater__study").first()
         if stored is None:
             raise AnswerError(409, "this idempotency key was already used for another trial") from None
-        if not _same_key(stored, payload):
-            raise AnswerError(409, ANSWERED_ELSEWHERE, "answered_elsewhere") from None
-        return 200, response_json(stored)
+        study = stored.trial.rater.study
+        return _stored_reply(stored, payload, stored.trial, study_config(study), get_kind(study.kind))
 
 
 def _submit(rater_token, trial_id, payload):
@@ -196,9 +215,8 @@ def _submit(rater_token, trial_id, payload):
             raise AnswerError(404, "no such trial for this rater")
         if trials.answered(position):
             stored = Response.objects.get(trial_id=trial_id)
-            if _same_key(stored, payload):
-                return 200, response_json(stored)
-            raise AnswerError(409, ANSWERED_ELSEWHERE, "answered_elsewhere")
+            return _stored_reply(stored, payload, trials.with_stimuli(position), study_config(rater.study),
+                                 get_kind(rater.study.kind))
         if rater.released and rater.state not in (DONE, ENDED):
             raise _Released(rater)
         if rater.state != TRIALS:

@@ -34,10 +34,27 @@ def test_answer_is_stored_with_its_fields(client, rating_rater):
 def test_repeated_submit_returns_the_stored_answer_and_stores_nothing_new(client, rating_rater):
     trial = next_trial(rating_rater)
     key = uuid.uuid4()
-    assert answer(client, trial, key, score=1.0).status_code == 201
-    again = answer(client, trial, key, score=4.0)  # a retry after a lost reply; the body may differ
+    assert answer(client, trial, key, score=1.0, response_time_ms=900).status_code == 201
+    # a retry after a lost reply: the same answer; its log and timings may differ (a reloaded page)
+    again = answer(client, trial, key, score=1.0, response_time_ms=2500, log=[{"t": 1, "type": "play"}])
     assert again.status_code == 200 and again.json()["score"] == 1.0
     assert Response.objects.filter(trial=trial).count() == 1
+
+
+def test_the_same_key_with_another_answer_is_answered_elsewhere_not_stored(client, rating_rater):
+    """A duplicated tab copies sessionStorage, and with it the trial's key: its different answer was told
+    200 ("stored") while the first one was kept (red-team finding). It is a 409 the page shows as answered
+    elsewhere; a malformed payload under the key is a 400 as any other."""
+    trial = next_trial(rating_rater)
+    key = uuid.uuid4()
+    assert answer(client, trial, key, score=1.0).status_code == 201
+    other = answer(client, trial, key, score=4.0)
+    assert other.status_code == 409 and other.json()["reason"] == "answered_elsewhere"
+    assert "another answer" in other.json()["error"]
+    assert answer(client, trial, key, score="x").status_code == 400
+    assert answer(client, trial, key, playback_failed=True, log=[{"t": 1, "type": "error"}]).status_code == 409
+    assert answer(client, trial, str(key).upper(), score=1.0).status_code == 200
+    assert list(Response.objects.filter(trial=trial).values_list("score", flat=True)) == [1.0]
 
 
 def test_a_retry_is_recognised_however_its_uuid_key_is_spelled(client, rating_rater):
@@ -47,7 +64,7 @@ def test_a_retry_is_recognised_however_its_uuid_key_is_spelled(client, rating_ra
     key = uuid.uuid4()
     assert answer(client, trial, str(key).upper(), score=1.0).status_code == 201
     for spelling in (str(key).upper(), str(key), "{%s}" % key, key.urn, key.hex):
-        again = answer(client, trial, spelling, score=4.0)
+        again = answer(client, trial, spelling, score=1.0)
         assert again.status_code == 200 and again.json()["key"] == str(key), spelling
     assert answer(client, trial, uuid.uuid4(), score=4.0).status_code == 409
     assert Response.objects.filter(trial=trial).count() == 1
