@@ -46,6 +46,9 @@ def _milliseconds(payload, name):
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= MAX_RESPONSE_TIME_MS:
         raise AnswerError(400, f"{name}: must be a number of milliseconds in 0..{MAX_RESPONSE_TIME_MS}")
+    if isinstance(value, float) and not value.is_integer():
+        # the pages send whole milliseconds (Math.round); a fraction was cut off silently before
+        raise AnswerError(400, f"{name}: must be a whole number of milliseconds, got {value!r}")
     return int(value)
 
 

@@ -81,7 +81,8 @@ def test_already_answered_trial_with_another_key_is_409(client, rating_rater):
 @pytest.mark.parametrize("body, field", [
     ({"score": 5.01}, "score"), ({"score": -0.1}, "score"), ({"score": "3"}, "score"), ({"score": None}, "score"),
     ({"score": True}, "score"), ({"key": "not-a-uuid"}, "key"), ({"played_to_end": False}, "played_to_end"),
-    ({"response_time_ms": -5}, "response_time_ms"), ({"log": "x"}, "log"), ({"playback_failed": "yes"}, "playback_failed"),
+    ({"response_time_ms": -5}, "response_time_ms"), ({"response_time_ms": 1.9}, "response_time_ms"),
+    ({"page_time_ms": 0.5}, "page_time_ms"), ({"log": "x"}, "log"), ({"playback_failed": "yes"}, "playback_failed"),
 ])
 def test_bad_values_are_400_naming_the_field(client, rating_rater, body, field):
     trial = next_trial(rating_rater)
