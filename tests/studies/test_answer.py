@@ -24,10 +24,10 @@ def rating_rater(client, small_set):
 def test_answer_is_stored_with_its_fields(client, rating_rater):
     trial = next_trial(rating_rater)
     key = uuid.uuid4()
-    r = answer(client, trial, key, score=3.14159, response_time_ms=987, log=[{"t": 1, "type": "play"}])
+    r = answer(client, trial, key, score=3.14, response_time_ms=987, log=[{"t": 1, "type": "play"}])
     assert r.status_code == 201 and r.json()["ok"]
     stored = Response.objects.get(trial=trial)
-    assert (stored.key, stored.score, stored.response_time_ms, stored.log) == (key, 3.14159, 987, [{"t": 1, "type": "play"}])
+    assert (stored.key, stored.score, stored.response_time_ms, stored.log) == (key, 3.14, 987, [{"t": 1, "type": "play"}])
     assert next_trial(rating_rater).index == trial.index + 1
 
 
@@ -80,7 +80,8 @@ def test_already_answered_trial_with_another_key_is_409(client, rating_rater):
 
 @pytest.mark.parametrize("body, field", [
     ({"score": 5.01}, "score"), ({"score": -0.1}, "score"), ({"score": "3"}, "score"), ({"score": None}, "score"),
-    ({"score": True}, "score"), ({"key": "not-a-uuid"}, "key"), ({"played_to_end": False}, "played_to_end"),
+    ({"score": True}, "score"), ({"score": 2.123456789}, "score"), ({"score": 3.14159}, "score"),
+    ({"key": "not-a-uuid"}, "key"), ({"played_to_end": False}, "played_to_end"),
     ({"response_time_ms": -5}, "response_time_ms"), ({"response_time_ms": 1.9}, "response_time_ms"),
     ({"page_time_ms": 0.5}, "page_time_ms"), ({"log": "x"}, "log"), ({"playback_failed": "yes"}, "playback_failed"),
 ])

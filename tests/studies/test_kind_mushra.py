@@ -107,7 +107,8 @@ def test_answers_need_every_stimulus_played_and_scored_0_to_100(item_set, client
     good = scores_for(trial, {"c_hid": 100, "c_anc": 10, "c_sysa": 70, "c_sysb": 55})
     bad = [
         (good[:-1], "scores: must be a list of 4"),
-        ([{**good[0], "score": 101}] + good[1:], "scores[0].score: must be a number from 0 to 100"),
+        ([{**good[0], "score": 101}] + good[1:], "scores[0].score: must be a whole number from 0 to 100"),
+        ([{**good[0], "score": 73.5}] + good[1:], "scores[0].score: must be a whole number from 0 to 100"),
         ([{**good[0], "score": True}] + good[1:], "scores[0].score"),
         (good[:1] + [{**good[1], "played": False}] + good[2:], "scores[1].played"),
         (list(reversed(good)), "scores[0]: must be {stimulus, score, played}"),

@@ -44,6 +44,14 @@ class Option:
     help: str = ""
 
 
+def on_step(value: float, low: float, step: float) -> bool:
+    """Whether value is low plus a whole number of steps, as a slider (<input type=range>) gives it: within
+    a millionth of a step, which a decimal step's binary rounding (2.37 / 0.01 = 236.99999999999997)
+    never reaches."""
+    positions = (value - low) / step
+    return abs(positions - round(positions)) <= 1e-6
+
+
 def is_number(value) -> bool:
     """A JSON number (not true/false) that is finite. Integers are finite whatever their size: they are
     never converted to float here, so a 400-digit integer is a number to compare, not an OverflowError."""

@@ -16,7 +16,9 @@ Post-screening (BS.1534-3 Sec. 4.1.2): a rater who rates the hidden reference be
 anchor (role ``mid_anchor``) above 90, on more than 15% of the items is excluded (evalsite/analysis/mushra.py);
 the thresholds are options (``screening``). ``low_anchor`` names the low-range anchor, ``anchor`` any other.
 """
-from .base import COMMON_OPTIONS, MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, one_of
+from .base import (
+    COMMON_OPTIONS, MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, on_step, one_of,
+)
 from ._labels import text_list, text_or_map
 from .rating import stimulus_item
 
@@ -163,8 +165,8 @@ class MushraKind(StudyKind):
             if not isinstance(entry, dict) or entry.get("stimulus") != stimulus:
                 raise ValueError(f"scores[{i}]: must be {{stimulus, score, played}} for the page's stimulus {i + 1}")
             score = entry.get("score")
-            if not is_number(score) or not 0 <= score <= 100:
-                raise ValueError(f"scores[{i}].score: must be a number from 0 to 100")
+            if not is_number(score) or not 0 <= score <= 100 or not on_step(score, 0, 1):
+                raise ValueError(f"scores[{i}].score: must be a whole number from 0 to 100 (the slider's steps)")
             if entry.get("played") is not True:
                 raise ValueError(f"scores[{i}].played: every stimulus must be played before the page is submitted")
             out.append({"stimulus": stimulus, "score": float(score), "played": True})

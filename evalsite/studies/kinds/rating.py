@@ -1,6 +1,6 @@
 """Rating: one stimulus per page, one slider (the paper's naturalness study, Sec. VI-C, Fig. 7a)."""
 
-from .base import MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, localized_text, number
+from .base import MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, localized_text, number, on_step
 
 SCALE_KEYS = ("min", "max", "step", "labels", "ticks")
 # A slider's ends and resolution: wide enough for any published scale (MUSHRA's 0-100, a 0.01 step on
@@ -96,6 +96,9 @@ class RatingKind(StudyKind):
         score = payload.get("score")
         if not is_number(score) or not low <= score <= high:
             raise ValueError(f"score: must be a number from {low:g} to {high:g}")
+        step = config["scale"]["step"]
+        if not on_step(score, low, step):   # the slider gives no other value: a script's, refused, not rounded
+            raise ValueError(f"score: must be {low:g} plus a whole number of steps of {step:g}, got {score!r}")
         return {"score": float(score)}
 
     def attention_verdict(self, trial, fields, first, config):
