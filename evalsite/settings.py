@@ -105,7 +105,7 @@ MIDDLEWARE = [
     # The rater's browser picks the language unless the study names one (evalsite.studies.i18n).
     "django.middleware.locale.LocaleMiddleware",
     "django.middleware.common.CommonMiddleware",
-    # A rater POST's size, framing and type, refused before the CSRF check parses a form body (guards.py).
+    # A rater POST's size and framing, refused before the CSRF check parses a form body (guards.py).
     "evalsite.studies.guards.RaterBodyMiddleware",
     "django.middleware.csrf.CsrfViewMiddleware",
     "evalsite.middleware.AuthenticationMiddlewareExceptTokenPaths",

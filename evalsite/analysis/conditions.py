@@ -11,10 +11,11 @@ import re
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
+from evalsite.studies.kinds.base import ROLES   # the study file's roles: one list for both
+
 from . import paper_preset
 
-# low_anchor, mid_anchor: BS.1534-3's low- and mid-range anchors (the mid one is post-screened); anchor: any other
-ROLES = ("", "reference", "hidden_reference", "anchor", "low_anchor", "mid_anchor")
+__all__ = ["ROLES", "Condition", "ConditionSet", "condition_set"]
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,8 @@ from .tables import (NotComputed, clean_cmos, clean_mushra, clean_preferences, c
 
 SYNTHETIC_NOTE = "SYNTHETIC DATA: not IEMOCAP results"
 RATER_SETS = ("all_raters", "screened")
+RATING_STEPS = ("anova", "summary", "tukey", "pairwise_t", "bootstrap", "rm_anova", "friedman_wilcoxon",
+                "mixed_model", "agreement")
 # The kinds whose standard leaves the assessors its screening rejects out of the results: BS.1534-3's
 # post-screening (4.1.2) for MUSHRA, P.808's data screening for ACR and CCR (CMOS). Other studies (the
 # paper's rating and preference studies, which report every rater) keep all raters as the primary set.
@@ -40,8 +42,6 @@ def primary_set(exclude_screened: bool | None, kind: str, tables) -> tuple[str, 
     if standards:
         return "screened", f"{' and '.join(standards)} leave the raters screening excludes out of the results"
     return "all_raters", "every rater, as the paper reports; the screened set is the sensitivity check"
-RATING_STEPS = ("anova", "summary", "tukey", "pairwise_t", "bootstrap", "rm_anova", "friedman_wilcoxon",
-                "mixed_model", "agreement")
 
 
 def _run(steps, out, n_rows):

@@ -216,18 +216,17 @@ def _submit(rater_token, trial_id, payload):
         position = trials.position(trial_id) if trials else None
         if position is None:
             raise AnswerError(404, "no such trial for this rater")
+        # (the trial's row came with the rater: no statement of its own)
+        trial = trials.with_stimuli(position)
+        config, kind = study_config(rater.study), get_kind(rater.study.kind)
         if trials.answered(position):
-            stored = Response.objects.get(trial_id=trial_id)
-            return _stored_reply(stored, payload, trials.with_stimuli(position), study_config(rater.study),
-                                 get_kind(rater.study.kind))
+            return _stored_reply(Response.objects.get(trial_id=trial_id), payload, trial, config, kind)
         if rater.released and rater.state not in (DONE, ENDED):
             raise _Released(rater)
         if rater.state != TRIALS:
             raise AnswerError(409, "this rater is not doing trials now")
         if trials.next_position() != position:
             raise AnswerError(409, "trials must be answered in order; reload the page")
-        trial = trials.with_stimuli(position)
-        config, kind = study_config(rater.study), get_kind(rater.study.kind)
         fields = _clean(trial, payload, config, kind)
         now = timezone.now()
         if not fields["playback_failed"]:

@@ -214,7 +214,7 @@ def condition_list(key, value):
             raise OptionError(f"{where}.display", "must be a text")
         role = entry.get("role") or ""
         if role not in ROLES:
-            raise OptionError(f"{where}.role", f"must be one of reference, hidden_reference, anchor, low_anchor, mid_anchor (or empty), got {role!r}")
+            raise OptionError(f"{where}.role", f"must be one of {', '.join(filter(None, ROLES))} (or empty), got {role!r}")
         order = entry.get("order", i)
         if isinstance(order, bool) or not isinstance(order, int):
             raise OptionError(f"{where}.order", f"must be a whole number, got {order!r}")
