@@ -96,3 +96,24 @@ def update(instance: Model, names: tuple[str, ...]) -> None:
     values = [f.get_db_prep_save(f.pre_save(instance, False), connection) for f in fields]
     with connection.cursor() as cursor:
         cursor.execute(sql, values + [instance.pk])
+
+
+def insert_and_update(new: Model, existing: Model, names: tuple[str, ...]) -> Model:
+    """insert(new) and update(existing, names) as one statement where the database can (PostgreSQL: the
+    UPDATE in a data-modifying WITH, which runs once whether or not the INSERT reads it), else as the two.
+    A PostgreSQL client pays a round trip per statement. Either both rows are written or, on an error
+    (a unique key the INSERT breaks), neither."""
+    if connection.vendor != "postgresql":
+        insert(new)
+        update(existing, names)
+        return new
+    new_fields, insert_sql, returning = _insert_sql(type(new))
+    old_fields, update_sql = _update_sql(type(existing), names)
+    values = [f.get_db_prep_save(f.pre_save(existing, False), connection) for f in old_fields] + [existing.pk]
+    values += [f.get_db_prep_save(f.pre_save(new, True), connection) for f in new_fields]
+    with connection.cursor() as cursor:
+        cursor.execute(f"WITH updated AS ({update_sql}) {insert_sql}", values)
+        if returning:
+            new.pk = cursor.fetchone()[0]
+    new._state.adding, new._state.db = False, connection.alias
+    return new

@@ -6,7 +6,7 @@ import uuid
 from django.db import IntegrityError, transaction
 from django.utils import timezone
 
-from vpl.model_rows import insert, update
+from vpl.model_rows import insert_and_update
 
 from .assignment import RaterTrials, StudyFull, rater_with_trial, reclaim_slot, study_config
 from .kinds import get_kind
@@ -206,13 +206,14 @@ def submit(rater_token, trial_id, payload):
 
 
 def _submit(rater_token, trial_id, payload):
-    # Four statements: lock and read the rater with the answered trial (with its stimuli's durations, which
-    # judge too-fast answers; assignment.rater_with_trial), read its trial list, insert the answer, update
-    # the rater (vpl/model_rows.py). The lock covers the rater's row only (FOR UPDATE OF the rater): the
-    # study row it joins is shared by every rater of it.
+    # Three statements, two on PostgreSQL: lock and read the rater with the answered trial (with its
+    # stimuli's durations, which judge too-fast answers) and its trial list (assignment.rater_with_trial;
+    # the list is read again when a concurrent answer may be missing from it), then insert the answer and
+    # update the rater (one statement on PostgreSQL; vpl/model_rows.py). The lock covers the rater's row
+    # only (FOR UPDATE OF the rater): the study row it joins is shared by every rater of it.
     with transaction.atomic():
-        rater, answered = rater_with_trial(rater_token, trial_id)
-        trials = RaterTrials(rater, [answered] if answered else ()) if rater else None
+        rater, answered, listed = rater_with_trial(rater_token, trial_id)
+        trials = RaterTrials(rater, [answered] if answered else (), listed) if rater else None
         position = trials.position(trial_id) if trials else None
         if position is None:
             raise AnswerError(404, "no such trial for this rater")
@@ -236,9 +237,9 @@ def _submit(rater_token, trial_id, payload):
             fields["too_fast"] = bool(problem)
         fields["log"] = _capped_log(rater, fields["log"])
         fields["attention_passed"] = _attention_verdict(trial, fields, config, kind)
-        response = insert(Response(trial=trial, **fields))
+        response = Response(trial=trial, **fields)
         trials.mark_answered(position, response)
-        _advance(rater, config, now, fields["playback_failed"], trials)
+        insert_and_update(response, rater, _advance(rater, config, now, fields["playback_failed"], trials))
         return 201, response_json(response)
 
 
@@ -292,8 +293,8 @@ def playback_screened_out(rater, config, trials=None):
 
 
 def _advance(rater, config, now, failed, trials):
-    """After an answer: end early (screen out) on too many failed checks or unplayable videos,
-    else move to the break or the end."""
+    """After an answer (``trials`` marks it answered already): end early (screen out) on too many failed
+    checks or unplayable videos, else move to the break or the end. Returns the rater's fields to update."""
     rater.last_seen = now
     limit = int(config["end_on_attention_failures"])
     if (limit and trials.attention_failures() >= limit) or (failed and playback_screened_out(rater, config, trials)):
@@ -303,4 +304,4 @@ def _advance(rater, config, now, failed, trials):
             rater.state, rater.break_started_at = BREAK, now
         else:
             rater.state, rater.finished_at = finished_state(config, now)
-    update(rater, ("state", "last_seen", "break_started_at", "finished_at", "log_bytes"))
+    return "state", "last_seen", "break_started_at", "finished_at", "log_bytes"

@@ -5,6 +5,7 @@ from datetime import timedelta
 
 from django.db import IntegrityError, connection, transaction
 from django.db.models import Count, Q
+from django.http import Http404
 from django.utils import timezone
 
 from stimuli.models import Stimulus, StimulusAlias
@@ -233,6 +234,47 @@ def _trial_list_sql():
 
 
 @functools.lru_cache(maxsize=None)
+def _trial_list_column():
+    """The same list as _trial_list_sql, as one JSON column of a read of the rater (alias r): a scalar
+    subquery, so a trial page reads its rater and the list in one statement. Each element also carries the
+    trial's index, by which decode_trial_list orders the list (SQLite's json_group_array has no ORDER BY)."""
+    quote = connection.ops.quote_name
+    t = {name: "tl." + quote(Trial._meta.get_field(name).column) for name in ("id", "session", "index", "rater")}
+    a = {name: "rl." + quote(Response._meta.get_field(name).column)
+         for name in ("trial", "key", "attention_passed", "playback_failed")}
+    aggregate, array = ("json_agg", "json_build_array") if connection.vendor == "postgresql" else \
+        ("json_group_array", "json_array")
+    rater_id = rater_columns()[0].column("id")
+    return (f"(SELECT {aggregate}({array}({t['id']}, {t['session']}, {a['key']}, {a['attention_passed']}, "
+            f"{a['playback_failed']}, {t['index']})) FROM {quote(Trial._meta.db_table)} tl "
+            f"LEFT OUTER JOIN {quote(Response._meta.db_table)} rl ON {a['trial']} = {t['id']} "
+            f"WHERE {t['rater']} = {rater_id})")
+
+
+def decode_trial_list(value: str | list | None) -> list[tuple]:
+    """The rows of _trial_list_sql from _trial_list_column's value: JSON text on SQLite, already decoded
+    by psycopg on PostgreSQL, NULL there when the rater has no trials. The response's key comes as text
+    (only whether it is NULL is read from the list)."""
+    rows = json.loads(value) if isinstance(value, str) else (value or [])
+    rows.sort(key=lambda row: row[5])
+    return [tuple(row[:5]) for row in rows]
+
+
+def rater_with_trial_list(token: str) -> tuple[Rater, list[tuple]]:
+    """A trial page's first read, in one statement: the rater whose token this is with its study (as
+    rater_with_study) and its trial list (for RaterTrials' ``listed``); Http404 when there is none. Not for
+    a submit, whose list must be read after its lock: on PostgreSQL the subquery would see the statement's
+    snapshot, from before a concurrent answer that committed while the lock was awaited."""
+    with connection.cursor() as cursor:
+        cursor.execute(rater_sql(False, _trial_list_column()), [token])
+        row = cursor.fetchone()
+    if row is None:
+        raise Http404("no such rater")
+    rater, (listed,) = build_rater(row)
+    return rater, decode_trial_list(listed)
+
+
+@functools.lru_cache(maxsize=None)
 def _trial_columns():
     return ModelColumns(Trial, "t")
 
@@ -263,21 +305,43 @@ def _trial_rows_sql(count):
             f"WHERE {trial.column('id')} IN ({', '.join(['%s'] * count)})")
 
 
-def rater_with_trial(token: str, trial_id: str) -> tuple[Rater | None, tuple | None]:
+def rater_with_trial(token: str, trial_id: str) -> tuple[Rater | None, tuple | None, list[tuple] | None]:
     """A submit's first read, in one statement: the rater whose token this is, with its study and its row
-    locked (as rater_with_study(token, lock=True)), and the full row of the trial it answers (for
-    RaterTrials' ``read``), None when the rater has no trial of that id. (None, None): no such rater."""
-    trial = _trial_columns()
-    columns, join = _trial_row_parts()
-    sql = rater_sql(True, columns, f"LEFT OUTER JOIN {trial.table} ON {trial.column('id')} = %s "
-                                   f"AND {trial.column('rater')} = {rater_columns()[0].column('id')} {join}")
+    locked (as rater_with_study(token, lock=True)), the full row of the trial it answers (for RaterTrials'
+    ``read``; None when the rater has no trial of that id), and its trial list (for ``listed``), or None
+    when that list may be stale. (None, None, None): no such rater.
+
+    The list is the statement's snapshot. On SQLite that is after the lock (BEGIN IMMEDIATE takes the
+    write lock first). On PostgreSQL the snapshot is taken before the row lock is awaited: an answer that
+    committed in that time is missing from the list, while the locked row is the newest version. Every
+    change to a rater's list after admission (an answer) updates the rater's row in the same transaction,
+    so the list is current when the locked row is the version the snapshot saw (the same xmin); otherwise
+    None, and RaterTrials reads the list again, after the lock."""
     with connection.cursor() as cursor:
-        cursor.execute(sql, [trial_id, token])
+        cursor.execute(_submit_read_sql(), [trial_id, token])
         row = cursor.fetchone()
     if row is None:
-        return None, None
-    rater, trial_row = build_rater(row)
-    return rater, (tuple(trial_row) if trial_row[0] is not None else None)
+        return None, None, None
+    rater, extra = build_rater(row)
+    postgres = connection.vendor == "postgresql"
+    current, listed = (extra[-1], extra[-2]) if postgres else (connection.vendor == "sqlite", extra[-1])
+    trial_row = tuple(extra[:len(_trial_columns()) + len(MEDIA_COLUMNS) + 1])
+    return rater, (trial_row if trial_row[0] is not None else None), \
+        (decode_trial_list(listed) if current else None)
+
+
+@functools.lru_cache(maxsize=None)
+def _submit_read_sql():
+    """rater_with_trial's statement: the locked rater and study, the answered trial's full row, the trial
+    list and, on PostgreSQL, whether the locked row is the version the statement's snapshot saw."""
+    quote, rater, trial = connection.ops.quote_name, rater_columns()[0], _trial_columns()
+    columns, join = _trial_row_parts()
+    columns += f", {_trial_list_column()}"
+    if connection.vendor == "postgresql":
+        columns += (f", {rater.alias}.xmin = (SELECT seen.xmin FROM {quote(Rater._meta.db_table)} seen "
+                    f"WHERE seen.{quote(Rater._meta.pk.column)} = {rater.column('id')})")
+    return rater_sql(True, columns, f"LEFT OUTER JOIN {trial.table} ON {trial.column('id')} = %s "
+                                    f"AND {trial.column('rater')} = {rater.column('id')} {join}")
 
 
 @functools.lru_cache(maxsize=None)
@@ -293,12 +357,16 @@ class RaterTrials:
     trials' own columns are read in a second query, for the rows asked for only: the trial a page shows
     and the one after it (which the page prefetches), or the trial a submit answers."""
 
-    def __init__(self, rater, read=()):
-        """``read``: full rows (_trial_row_parts) read with the rater already (rater_with_trial)."""
+    def __init__(self, rater, read=(), listed=None):
+        """``read``: full rows (_trial_row_parts) read with the rater already (rater_with_trial);
+        ``listed``: the list, read with the rater already (rater_with_trial_list)."""
         self.rater = rater
-        with connection.cursor() as cursor:
-            cursor.execute(_trial_list_sql(), [rater.pk])
-            self._rows = list(cursor.fetchall())   # of tuples: a list per row cost 7 us for 75 rows
+        if listed is not None:
+            self._rows = listed
+        else:
+            with connection.cursor() as cursor:
+                cursor.execute(_trial_list_sql(), [rater.pk])
+                self._rows = list(cursor.fetchall())   # of tuples: a list per row cost 7 us for 75 rows
         self._by_id = {row[ID]: i for i, row in enumerate(self._rows)}
         self._read = {}   # position -> (Trial's values, the shown stimuli's durations, media kind)
         for row in read:

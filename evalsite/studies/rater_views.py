@@ -20,7 +20,9 @@ from vpl.never_cache import never_cache
 from vpl.opaque_urls import reverse_opaque
 
 from .answers import AnswerError, playback_screened_out, submit
-from .assignment import RaterTrials, StudyFull, admit, media_url_ids, reclaim_slot, study_config
+from .assignment import (
+    RaterTrials, StudyFull, admit, media_url_ids, rater_with_trial_list, reclaim_slot, study_config,
+)
 from .kinds import get_kind
 from .models import (
     BREAK, CONSENT, DONE, ENDED, INSTRUCTIONS, POST_QUESTIONS, PRE_QUESTIONS, TRIALS, Invite, Rater, Study,
@@ -156,7 +158,8 @@ SEEN_EVERY = timedelta(seconds=30)
 @never_cache
 @require_GET
 def rater_home(request, token):
-    rater = _rater(token)
+    rater, listed = rater_with_trial_list(token)   # the list rides along: a trial page's is one read less
+    use_study_language(rater.study)
     now = timezone.now()
     if rater.released and rater.state not in (DONE, ENDED):
         try:
@@ -179,7 +182,7 @@ def rater_home(request, token):
     if rater.state in (DONE, ENDED):
         context["playback_screened_out"] = rater.state == ENDED and playback_screened_out(rater, config)
         return render(request, "studies/done.html", {**context, "exit": rater_exit(rater, config, rater.state == DONE)})
-    trials = RaterTrials(rater)
+    trials = RaterTrials(rater, listed=listed)
     position = trials.next_position()
     trial = trials.get(position)
     if trial.served_at is None:

@@ -9,7 +9,7 @@ from django.test import Client
 from django.urls import reverse
 
 from evalsite.studies.assignment import next_trial
-from evalsite.studies.models import Response
+from evalsite.studies.models import Rater, Response
 
 from .factories import answer, enter, make_study, to_trials
 
@@ -174,21 +174,88 @@ def test_concurrent_submissions_over_http_store_exactly_one_answer(live_server, 
     assert Response.objects.get(trial=trials[0]).key == uuid.UUID(same_key)
 
 
-def test_a_submit_is_four_statements_and_locks_the_rater_row_only(client, rating_rater, django_assert_num_queries):
-    """Lock and read the rater with the answered trial (and its stimuli's durations), read its trial list,
-    insert the answer, update the rater (plus the savepoints of the transaction; on PostgreSQL the lock
-    names the rater's table, not the study or the trial it joins)."""
+def test_a_submit_is_three_statements_two_on_postgresql_and_locks_the_rater_row_only(
+        client, rating_rater, django_assert_num_queries):
+    """Lock and read the rater with the answered trial (and its stimuli's durations) and its trial list,
+    then insert the answer and update the rater: one statement on PostgreSQL (plus the savepoints of the
+    transaction; on PostgreSQL the lock names the rater's table, not the study or the trial it joins)."""
     from django.db import connection
 
     trial = next_trial(rating_rater)
-    with django_assert_num_queries(6) as captured:
+    postgres = connection.vendor == "postgresql"
+    with django_assert_num_queries(4 if postgres else 5) as captured:
         assert answer(client, trial, score=2.0).status_code == 201
     sql = [q["sql"] for q in captured.captured_queries]
     kinds = [s.split()[0] for s in sql if not s.startswith(("SAVEPOINT", "RELEASE SAVEPOINT"))]
-    assert kinds == ["SELECT", "SELECT", "INSERT", "UPDATE"]
+    assert kinds == (["SELECT", "WITH"] if postgres else ["SELECT", "INSERT", "UPDATE"])
+    rater = Rater.objects.get(pk=rating_rater.pk)
+    assert Response.objects.get(trial=trial).score == 2.0 and rater.last_seen > rating_rater.last_seen
     others = trial.rater.trials.exclude(pk=trial.pk).values_list("pk", flat=True)
     # the first read names the rater and the answered trial only
     assert trial.rater.token in sql[1] and trial.pk in sql[1] and not any(pk in sql[1] for pk in others), sql[1]
     if connection.vendor == "postgresql":
         # the lock names the rater table's alias only (evalsite/studies/plain_sql.py), not the study's
         assert re.search(r'FROM "studies_rater" r INNER JOIN "studies_study" s ON .* FOR UPDATE OF r$', sql[1]), sql[1]
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_submit_that_waited_for_the_lock_sees_the_answer_committed_meanwhile(client, small_set):
+    """The next trial's submit, sent while the previous answer's transaction holds the rater's lock, is
+    stored once that commits (201), not refused as out of order: the trial list it read with its lock is
+    read again when the locked row is newer than its statement's snapshot (assignment.rater_with_trial).
+    On PostgreSQL the snapshot is taken before the lock is awaited; SQLite's BEGIN IMMEDIATE waits first."""
+    import threading
+
+    from django.db import connection, connections
+
+    from evalsite.studies import answers
+
+    study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
+    _, rater = enter(client, study)
+    rater = to_trials(client, rater)
+    first, second = rater.trials.order_by("index")[:2]
+    written, go, results = threading.Event(), threading.Event(), {}
+    real = answers.insert_and_update
+
+    def held(new, existing, names):   # the first answer's transaction waits after its writes
+        out = real(new, existing, names)
+        if threading.current_thread().name == "first":
+            written.set()
+            assert go.wait(30)
+        return out
+
+    def run(name, trial):
+        try:
+            results[name] = answers.submit(rater.token, trial.pk, {"key": str(uuid.uuid4()), "score": 2.0,
+                                                                    "played_to_end": True, "response_time_ms": 900})
+        except answers.AnswerError as error:
+            results[name] = (error.status, str(error))
+        finally:
+            connections.close_all()
+
+    answers.insert_and_update = held
+    try:
+        a = threading.Thread(target=run, args=("first", first), name="first")
+        a.start()
+        assert written.wait(30)
+        b = threading.Thread(target=run, args=("second", second), name="second")
+        b.start()
+        if connection.vendor == "postgresql":   # until the second submit waits for the rater's row lock
+            for _ in range(300):
+                with connection.cursor() as cursor:
+                    cursor.execute("SELECT count(*) FROM pg_locks WHERE NOT granted")
+                    if cursor.fetchone()[0]:
+                        break
+                threading.Event().wait(0.05)
+            else:
+                raise AssertionError("the second submit never waited for the lock")
+        else:
+            threading.Event().wait(0.5)
+        go.set()
+        a.join(30)
+        b.join(30)
+    finally:
+        answers.insert_and_update = real
+        go.set()
+    assert results["first"][0] == 201 and results["second"][0] == 201, results
+    assert Response.objects.filter(trial__in=[first, second]).count() == 2

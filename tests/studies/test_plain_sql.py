@@ -31,7 +31,7 @@ def test_rater_with_trial_reads_the_rater_and_only_its_own_trial(rater):
     from evalsite.studies.assignment import RaterTrials, rater_with_trial
 
     trial = rater.trials.order_by("index").first()
-    ours, row = rater_with_trial(rater.token, trial.pk)
+    ours, row, listed = rater_with_trial(rater.token, trial.pk)
     theirs = rater_with_study(rater.token)
     for field in Rater._meta.concrete_fields:
         assert getattr(ours, field.attname) == getattr(theirs, field.attname), field.name
@@ -40,8 +40,10 @@ def test_rater_with_trial_reads_the_rater_and_only_its_own_trial(rater):
     position = alone.position(trial.pk)
     alone.get(position)
     assert row == tuple(alone._row(position)[0]) + tuple(alone._row(position)[1]) + (alone._row(position)[2],)
-    seeded = RaterTrials(ours, [row])
-    assert seeded.with_stimuli(position).pk == trial.pk
+    assert [r[:2] for r in listed] == [r[:2] for r in alone._rows] and len(listed) > 2   # ids and sessions
+    assert [r[2:] for r in listed] == [(None, None, None)] * len(listed)   # nothing answered yet
+    seeded = RaterTrials(ours, [row], listed)
+    assert seeded.with_stimuli(position).pk == trial.pk and seeded.next_position() == 0
     from django.test import Client
 
     second = Client()
@@ -49,4 +51,4 @@ def test_rater_with_trial_reads_the_rater_and_only_its_own_trial(rater):
     foreign = other.trials.first()
     assert other.pk != rater.pk
     assert rater_with_trial(rater.token, foreign.pk)[1] is None
-    assert rater_with_trial("no-such-token", trial.pk) == (None, None)
+    assert rater_with_trial("no-such-token", trial.pk) == (None, None, None)

@@ -1,11 +1,12 @@
 """The rater's pages (rater_home, consent, start, continue): the flow from consent to completion code."""
+import uuid
 from datetime import timedelta
 
 from django.urls import reverse
 from django.utils import timezone
 
 from evalsite.studies.assignment import next_trial
-from evalsite.studies.models import BREAK, DONE, TRIALS, Rater, Trial
+from evalsite.studies.models import BREAK, DONE, TRIALS, Rater, Response, Trial
 
 from .factories import answer, enter, make_study, to_trials
 
@@ -133,22 +134,54 @@ def statements(captured):
             if not q["sql"].startswith(("SAVEPOINT", "RELEASE SAVEPOINT", "ROLLBACK TO SAVEPOINT"))]
 
 
-def test_a_trial_page_reads_the_rater_its_trial_list_and_two_trials_only(client, small_set, django_assert_num_queries):
-    """The rater, its trial list (ids, sessions, answers), then the columns of the trial shown and of the
-    one after it (prefetched) in one read; the first view of a trial also records when it was served; a
-    reload reads only."""
+def test_a_trial_page_reads_the_rater_with_its_trial_list_then_two_trials_only(client, small_set, django_assert_num_queries):
+    """The rater with its trial list (ids, sessions, answers; one statement), then the columns of the trial
+    shown and of the one after it (prefetched) in one read; the first view of a trial also records when it
+    was served; a reload reads only."""
     study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
     _, rater = enter(client, study)
     rater = to_trials(client, rater)   # the start just recorded last_seen
-    with django_assert_num_queries(4) as captured:
-        page = home(client, rater)
-    assert statements(captured) == ["SELECT", "SELECT", "SELECT", "UPDATE"] and "trial-data" in page
-    ids = list(Trial.objects.filter(rater=rater).order_by("index").values_list("pk", flat=True))
-    read = captured.captured_queries[2]["sql"]   # with its parameters filled in
-    assert [pk in read for pk in ids] == [True, True] + [False] * (len(ids) - 2), read
     with django_assert_num_queries(3) as captured:
+        page = home(client, rater)
+    assert statements(captured) == ["SELECT", "SELECT", "UPDATE"] and "trial-data" in page
+    ids = list(Trial.objects.filter(rater=rater).order_by("index").values_list("pk", flat=True))
+    read = captured.captured_queries[1]["sql"]   # with its parameters filled in
+    assert [pk in read for pk in ids] == [True, True] + [False] * (len(ids) - 2), read
+    with django_assert_num_queries(2) as captured:
         reload = home(client, rater)
-    assert statements(captured) == ["SELECT", "SELECT", "SELECT"] and "trial-data" in reload
+    assert statements(captured) == ["SELECT", "SELECT"] and "trial-data" in reload
+
+
+def test_the_trial_list_read_with_the_rater_is_the_list_read_alone(client, small_set):
+    """rater_with_trial_list's JSON column decodes to _trial_list_sql's rows, in index order (SQLite's
+    json_group_array has no ORDER BY: the trials are stored here out of index order), answered or not, with
+    each answer's attention verdict and playback failure as the database gives them."""
+    from django.db import connection
+
+    from evalsite.studies.assignment import _trial_list_sql, rater_with_trial_list
+
+    study = make_study(small_set, practice=0, instructed_per_session=0, repeats=0)
+    _, rater = enter(client, study)
+    rater = to_trials(client, rater)
+    trials = list(Trial.objects.filter(rater=rater).order_by("index"))
+    # store the rows in reverse index order: an aggregate that follows storage order would come out reversed
+    Trial.objects.filter(rater=rater).delete()
+    for t in reversed(trials):
+        t.save(force_insert=True)
+    Response.objects.create(trial=trials[0], key=uuid.uuid4(), score=1.0, attention_passed=False)
+    Response.objects.create(trial=trials[1], key=uuid.uuid4(), score=2.0, attention_passed=True,
+                            playback_failed=True)
+    with connection.cursor() as cursor:
+        cursor.execute(_trial_list_sql(), [rater.pk])
+        alone = cursor.fetchall()
+    found, listed = rater_with_trial_list(rater.token)
+    assert found.pk == rater.pk and len(listed) == len(alone) == len(trials) >= 3
+    assert [row[0] for row in listed] == [t.pk for t in trials]
+    for mine, theirs in zip(listed, alone):
+        assert (mine[0], mine[1], mine[2] is None, mine[3], mine[4]) == \
+            (theirs[0], theirs[1], theirs[2] is None, theirs[3], theirs[4])
+    assert [bool(row[3]) for row in listed[:2]] == [False, True] and listed[2][2:] == (None, None, None)
+    assert [bool(row[4]) for row in listed[:2]] == [False, True]
 
 
 def test_a_trial_page_records_last_seen_after_thirty_seconds(client, small_set, django_assert_num_queries):
@@ -158,9 +191,9 @@ def test_a_trial_page_records_last_seen_after_thirty_seconds(client, small_set, 
     home(client, rater)
     away = timezone.now() - timedelta(seconds=31)
     Rater.objects.filter(pk=rater.pk).update(last_seen=away)
-    with django_assert_num_queries(4) as captured:
+    with django_assert_num_queries(3) as captured:
         home(client, rater)
-    assert statements(captured) == ["SELECT", "UPDATE", "SELECT", "SELECT"]
+    assert statements(captured) == ["SELECT", "UPDATE", "SELECT"]
     assert Rater.objects.get(pk=rater.pk).last_seen > away + timedelta(seconds=30)
 
 

@@ -8,7 +8,7 @@ from django.db import IntegrityError, connection, transaction
 from django.utils import timezone
 
 from evalsite.studies.models import Rater, Response
-from vpl.model_rows import insert, update
+from vpl.model_rows import insert, insert_and_update, update
 
 from tests.studies.conftest import small_set  # noqa: F401 (a fixture)
 from tests.studies.factories import enter, make_study, to_trials
@@ -70,6 +70,39 @@ def test_update_writes_the_named_fields_only_as_save_update_fields_does(rater):
         assert fresh.seed != 123456
 
 
+
+
+def test_insert_and_update_writes_both_rows_as_insert_then_update_would(rater, django_assert_num_queries):
+    """One statement on PostgreSQL (a data-modifying WITH), two elsewhere; the same rows either way."""
+    first, second = rater.trials.order_by("index")[:2]
+    other = Rater.objects.get(pk=rater.pk)
+    now = timezone.now()
+    one = 1 if connection.vendor == "postgresql" else 2
+    for instance, trial, statements, write in (
+            (rater, first, one, lambda r, a: insert_and_update(a, r, ("state", "last_seen", "log_bytes"))),
+            (other, second, 2, lambda r, a: (insert(a), update(r, ("state", "last_seen", "log_bytes"))))):
+        instance.state, instance.last_seen, instance.log_bytes = "break", now + timedelta(seconds=5), 4321
+        instance.seed = 654321   # not named: must not be written
+        new = Response(trial=trial, key=uuid.uuid4(), **FIELDS)
+        with django_assert_num_queries(statements):
+            write(instance, new)
+        assert isinstance(new.pk, int) and not new._state.adding
+        fresh = Rater.objects.get(pk=instance.pk)
+        assert (fresh.state, fresh.last_seen, fresh.log_bytes) == ("break", now + timedelta(seconds=5), 4321)
+        assert fresh.seed != 654321
+    ours, theirs = (stored(Response.objects.get(trial=t).pk) for t in (first, second))
+    differ = {name for name in ours if ours[name] != theirs[name]}
+    assert differ <= {"id", "trial_id", "key", "created"}, {n: (ours[n], theirs[n]) for n in differ}
+
+
+def test_insert_and_update_writes_neither_row_when_the_insert_breaks_a_constraint(rater):
+    trial = rater.trials.order_by("index").first()
+    insert(Response(trial=trial, key=uuid.uuid4(), **FIELDS))
+    rater.log_bytes, before = 999_999, Rater.objects.get(pk=rater.pk).log_bytes
+    with pytest.raises(IntegrityError), transaction.atomic():
+        insert_and_update(Response(trial=trial, key=uuid.uuid4(), **FIELDS), rater, ("log_bytes",))
+    assert Response.objects.filter(trial=trial).count() == 1
+    assert Rater.objects.get(pk=rater.pk).log_bytes == before != 999_999
 
 
 def test_a_stimulus_read_in_plain_sql_is_the_orms(small_set):
