@@ -173,14 +173,19 @@ def main(argv=None):
     print(f"synthetic random data: {n_sequences} sequences, {frames} frames, 15-D; threadpool_limits(1); "
           "medians of thread CPU time")
     with threadpool_limits(1):
-        rate = gemm_flops_per_second(9)
+        # The GEMM rate before and after EM, the faster taken: on a shared machine one reading can fall in
+        # a slow stretch (32.9 against 46.6 GFLOP/s in two runs with the same EM time) and flatter the ratio.
+        before = gemm_flops_per_second(9)
         em = em_seconds_per_iteration(data, iterations, repeats)
+        after = gemm_flops_per_second(9)
+        rate = max(before, after)
         ours = em["ours"]
         floor = sum(em["flops"].values()) / rate
         print(f"jDBN-3 EM (12 states): {ours:.3f} s/iter; hmmlearn GaussianHMM(full, 15-D): "
               f"{em['hmmlearn log']:.3f} s/iter in log mode (speed-up {em['hmmlearn log'] / ours:.1f}x), "
               f"{em['hmmlearn scaling']:.3f} s/iter in scaling mode ({em['hmmlearn scaling'] / ours:.1f}x)")
-        print(f"arithmetic floor at this thread's GEMM rate ({rate / 1e9:.1f} GFLOP/s, 1000^3): "
+        print(f"arithmetic floor at this thread's GEMM rate ({rate / 1e9:.1f} GFLOP/s, 1000^3; the faster of "
+              f"{before / 1e9:.1f} before and {after / 1e9:.1f} after EM): "
               f"{1e3 * floor:.1f} ms/iter; jDBN-3 EM is {ours / floor:.2f}x the floor (target < 2.5x)")
         for part, flops in em["flops"].items():
             print(f"  {part}: {1e3 * em['parts'][part]:.1f} ms, {flops / 1e6:.0f} Mflop, "
