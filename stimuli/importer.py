@@ -58,9 +58,11 @@ def is_intact(row):
     return (masters_root() / row.file_name).is_file() and served.is_file() and file_sha256(served) == row.checksum
 
 
-def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, progress=None) -> ImportResult:
+def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, keep_audio_format: bool = False,
+                   progress=None) -> ImportResult:
     """Import every file of the manifest into ``set_name``; raises ManifestError before touching anything
-    when the manifest itself is at fault. Files that cannot be used are listed in ``result.failed``."""
+    when the manifest itself is at fault. Files that cannot be used are listed in ``result.failed``.
+    Compressed audio is stored as PCM WAV (media.SIZE_REVEALING_AUDIO) unless ``keep_audio_format``."""
     problem = set_name_problem(set_name)
     if problem:
         raise ImportError_(f"--set: {problem}")
@@ -93,7 +95,7 @@ def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, pro
                 result.kept.append(entry)
             else:
                 todo.append((entry, checksum))
-        plans = plan_formats(todo, rows.values(), transcode, result)
+        plans = plan_formats(todo, rows.values(), transcode, result, keep_audio_format)
         for i, (entry, checksum) in enumerate(todo):
             if entry.key not in plans:
                 continue
@@ -116,11 +118,14 @@ def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, pro
     return result
 
 
-def plan_formats(todo, existing, transcode, result):
+def plan_formats(todo, existing, transcode, result, keep_audio_format=False):
     """{key: container to transcode to, or None} for the entries that can go ahead. Every stimulus of an
     item must end up in one container and media kind (a rater must not tell conditions apart by type):
     the container of the item's stored files, else of its playable files when they agree, else the
-    default. Files not in it are transcoded when allowed, else refused."""
+    default. Files not in it are transcoded when allowed, else refused. Audio goes to PCM WAV unless
+    ``keep_audio_format`` or the item is stored in another container already: a compressed file's encoded
+    size can be read from its first bytes (media.SIZE_REVEALING_AUDIO), and decoding a playable file to
+    PCM loses nothing, so that needs no --transcode."""
     probed = {}
     for entry, _ in todo:
         try:
@@ -145,6 +150,8 @@ def plan_formats(todo, existing, transcode, result):
         playable = {probed[e.key].container for e in entries if probed[e.key].playable}
         if stored:
             common = stored.pop()
+        elif kind == "audio" and not keep_audio_format:
+            common = "wav"
         elif len(playable) == 1:
             common = playable.pop()
         else:
@@ -153,7 +160,7 @@ def plan_formats(todo, existing, transcode, result):
             info = probed[e.key]
             if info.playable and info.container == common:
                 plans[e.key] = None
-            elif transcode:
+            elif transcode or (info.playable and kind == "audio" and common == "wav" and not keep_audio_format):
                 plans[e.key] = common
             elif not info.playable:
                 result.failed.append(f"{e.where()}: {e.path}: {info.problem}; --transcode re-encodes it")

@@ -7,6 +7,8 @@ the field, and all of them are reported at once.
 import csv
 import io
 import json
+import math
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -88,10 +90,12 @@ def _csv_rows(path, text):
                 continue
             if all(not (value or "").strip() for value in row.values()):
                 continue  # a blank line
-            rows.append((line, {k: (v or "").strip() for k, v in row.items()}, None))
+            values = {k: (v or "").strip() for k, v in row.items()}
+            rows.append((line, values, _bad_value(line, values)))
         return rows
     except csv.Error as error:
-        raise ManifestError(path, [f"line {reader.line_num}: {error}"]) from None
+        # the reader counts a line once it has parsed it: the one it failed on is the next
+        raise ManifestError(path, [f"line {reader.line_num + 1}: {error}"]) from None
 
 
 def _json_rows(path, text):
@@ -101,6 +105,9 @@ def _json_rows(path, text):
         raise ManifestError(path, [f"line {error.lineno} column {error.colno}: {error.msg}"]) from None
     except ValueError as error:
         raise ManifestError(path, [str(error)]) from None
+    except RecursionError:
+        raise ManifestError(path, ["nested too deeply (a manifest's values are numbers, text, lists or objects "
+                                   "a few levels deep)"]) from None
     listing = document.get("stimuli") if isinstance(document, dict) else document
     if not isinstance(listing, list):
         raise ManifestError(path, ['line 1: a JSON manifest is a list of objects, or an object with a "stimuli" list'])
@@ -119,8 +126,33 @@ def _json_rows(path, text):
                     break
                 value = str(value).strip()
             values[key] = value
+        problem = problem or _bad_value(line, values)
         rows.append((line, values if problem is None else None, problem))
     return rows
+
+
+MAX_DEPTH = 20   # as a study file's values
+
+
+def _bad_value(line, values) -> str | None:
+    """Why one of a row's values cannot be stored as read, naming its line and field, or None: a NUL
+    character (PostgreSQL's text and jsonb refuse it; SQLite would keep it silently), a number too large
+    for a float (JSON's 1e400 reads as infinity, which no JSON column stores), nesting past MAX_DEPTH."""
+    for name, value in values.items():
+        stack = [(name, 0), (value, 0)]
+        while stack:
+            item, depth = stack.pop()
+            if depth > MAX_DEPTH:
+                return f"line {line}, field {name}: nested more than {MAX_DEPTH} levels"
+            if isinstance(item, str) and "\x00" in item:
+                return f"line {line}, field {name}: contains a NUL character"
+            if isinstance(item, float) and not math.isfinite(item):
+                return f"line {line}, field {name}: {item} is not a finite number (too large for a float)"
+            if isinstance(item, dict):
+                stack.extend((x, depth + 1) for pair in item.items() for x in pair)
+            elif isinstance(item, list):
+                stack.extend((x, depth + 1) for x in item)
+    return None
 
 
 def _no_constant(name):
@@ -160,6 +192,13 @@ def _entries(path, rows):
         missing = [name for name in REQUIRED if not values.get(name)]
         if missing:
             problems.extend(f"line {line}, field {name}: empty" for name in missing)
+            continue
+        invisible = [(name, ch) for name in ("condition", "item") for ch in values[name]
+                     if unicodedata.category(ch) in ("Cc", "Cf")]
+        if invisible:
+            name, ch = invisible[0]
+            # a zero-width space made a second condition that prints like the first
+            problems.append(f"line {line}, field {name}: contains the invisible character U+{ord(ch):04X}")
             continue
         if len(values["condition"]) > MAX_CONDITION:
             problems.append(f"line {line}, field condition: longer than {MAX_CONDITION} characters")

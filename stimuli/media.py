@@ -14,7 +14,8 @@ A file is accepted as it is when its container and codecs are ones every current
 | flac | .flac | - | flac |
 
 Anything else that decodes is re-encoded on request (``transcode``): video to H.264/AAC in MP4,
-audio to FLAC (lossless, so speech stimuli lose nothing).
+audio to PCM WAV (the decoded samples, so speech stimuli lose nothing). Compressed audio that browsers
+play is stored as PCM WAV too unless the importer is told to keep it (SIZE_REVEALING_AUDIO).
 """
 import json
 import math
@@ -178,9 +179,16 @@ def strip(src, dst, info: MediaInfo) -> None:
           str(dst)], "stripping metadata")
 
 
-# What transcoding writes, per (kind, container): the default containers play everywhere (FLAC is
-# lossless, so speech loses nothing); the others serve items whose other files are already in them.
-DEFAULT_CONTAINER = {"video": "mp4", "audio": "flac"}
+# Audio containers whose files tell their encoded size in their first bytes however they are padded to
+# one size (the FLAC PADDING block's length, the ID3v2 tag's size, Ogg's comment page, an MP4's sample
+# table): the encoded size of each condition of an item, which ranks them. A PCM WAV's size follows from its
+# duration, rate and channels alone, so an item's files are stored as PCM WAV unless the importer is told
+# to keep their format.
+SIZE_REVEALING_AUDIO = frozenset({"flac", "mp3", "ogg", "mp4", "webm"})
+
+# What transcoding writes, per (kind, container): the default containers play everywhere (PCM WAV holds
+# the decoded samples, so speech loses nothing); the others serve items whose other files are already in them.
+DEFAULT_CONTAINER = {"video": "mp4", "audio": "wav"}
 ENCODERS = {
     ("video", "mp4"): ["-c:v", "libx264", "-preset", "medium", "-crf", "18", "-bf", "0", "-sc_threshold", "0",
                        "-pix_fmt", "yuv420p",
@@ -188,7 +196,7 @@ ENCODERS = {
     ("video", "webm"): ["-c:v", "libvpx-vp9", "-crf", "30", "-b:v", "0", "-pix_fmt", "yuv420p", "-c:a", "libopus",
                         "-b:a", "128k"],
     ("audio", "flac"): ["-c:a", "flac"],
-    ("audio", "wav"): ["-c:a", "pcm_s16le"],
+    ("audio", "wav"): ["-rf64", "never"],   # the codec follows the source (pcm_codec)
     ("audio", "mp3"): ["-c:a", "libmp3lame", "-q:a", "2"],
     ("audio", "ogg"): ["-c:a", "libopus", "-b:a", "128k"],
     ("audio", "mp4"): ["-c:a", "aac", "-b:a", "192k", "-movflags", "+faststart"],
@@ -196,10 +204,22 @@ ENCODERS = {
 }
 
 
+def pcm_codec(path) -> str:
+    """The PCM WAV codec that holds the first audio stream of ``path`` as decoded: 24-bit for integer
+    sources of more than 16 bits (24-bit FLAC or WAV), else 16-bit (16-bit sources; lossy codecs, which
+    decode to floating point from 16-bit-class sources)."""
+    audio = next((s for s in ffprobe(path).get("streams", []) if s.get("codec_type") == "audio"), {})
+    integer = str(audio.get("sample_fmt", "")).startswith(("s32", "s24"))
+    bits = int(audio.get("bits_per_raw_sample") or 0) or (32 if integer else 16)
+    return "pcm_s24le" if integer and bits > 16 else "pcm_s16le"
+
+
 def transcode(src, dst, kind: str, container: str | None = None) -> None:
-    """Re-encode to what every browser plays: by default H.264 (yuv420p, even size) + AAC in MP4, or FLAC."""
+    """Re-encode to what every browser plays: by default H.264 (yuv420p, even size) + AAC in MP4, or PCM
+    WAV (pcm_codec)."""
     container = container or DEFAULT_CONTAINER[kind]
     maps = ["-map", "0:v:0", "-map", "0:a:0?", "-vf", "scale=trunc(iw/2)*2:trunc(ih/2)*2"] if kind == "video" \
         else ["-map", "0:a:0"]
-    _run(["-i", str(src), *maps, *ENCODERS[(kind, container)], *STRIP_ARGS, "-f", MUXERS[container], str(dst)],
-         "transcoding")
+    codec = ["-c:a", pcm_codec(src)] if (kind, container) == ("audio", "wav") else []
+    _run(["-i", str(src), *maps, *codec, *ENCODERS[(kind, container)], *STRIP_ARGS, "-f", MUXERS[container],
+          str(dst)], "transcoding")

@@ -177,14 +177,19 @@ def _pad_all(files: dict) -> dict:
     if len(containers) != 1:
         raise media.MediaError(f"one item mixes containers {sorted(containers)}; its files would differ in type")
     container = containers.pop()
+    audio_only = container in media.SIZE_REVEALING_AUDIO - {"mp4", "webm"}
     if container == "mp4" and len(files) > 1:
         try:
             files = equalize(files)   # one sample table: the frames' encoded sizes no longer differ
         except NoVideoTrack:
-            pass
+            audio_only = True
         except SampleLayoutError as error:
             logger.warning("mp4 files %s padded to one size only, their frame sizes still differ: %s",
                            ", ".join(sorted(files)), error)
+    if audio_only and len(files) > 1:
+        logger.warning("%s audio files %s padded to one size only: each one's encoded size can still be read "
+                       "from its first bytes (import them as PCM WAV: import_stimuli without "
+                       "--keep-audio-format)", container, ", ".join(sorted(files)))
     sizes = [len(data) for data in files.values()]
     last = None
     for attempt in range(PAD_ATTEMPTS):

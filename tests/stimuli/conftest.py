@@ -59,10 +59,10 @@ def make_speech(path, text, speed=175, voice="en"):
     return path
 
 
-def decoded(path, stream="a"):
-    """The decoded samples (audio, s16le) or frames' md5s (video) ffmpeg gets from a file."""
+def decoded(path, stream="a", sample_format="s16le"):
+    """The decoded samples (audio, s16le unless told) or frames' md5s (video) ffmpeg gets from a file."""
     if stream == "a":
-        return subprocess.run(["ffmpeg", "-v", "error", "-i", str(path), "-map", "0:a", "-f", "s16le", "-"],
+        return subprocess.run(["ffmpeg", "-v", "error", "-i", str(path), "-map", "0:a", "-f", sample_format, "-"],
                               check=True, capture_output=True).stdout
     frames = subprocess.run(["ffmpeg", "-v", "error", "-i", str(path), "-map", "0:v", "-f", "framemd5", "-"],
                           check=True, capture_output=True, text=True).stdout

@@ -4,6 +4,7 @@ and padding to one size per item."""
 import csv
 import hashlib
 import json
+import logging
 import os
 import signal
 import subprocess
@@ -18,7 +19,7 @@ from django.core.management import CommandError, call_command
 from stimuli import media
 from stimuli.models import Stimulus, StimulusSet
 
-from .conftest import decoded, make_audio, make_speech, make_video
+from .conftest import AUDIO_CODECS, decoded, ffmpeg, make_audio, make_speech, make_video
 
 pytestmark = pytest.mark.django_db
 ROOT = Path(__file__).resolve().parents[2]
@@ -130,11 +131,13 @@ def test_a_new_condition_of_an_item_repads_the_item(media_root, speech_set, tmp_
 
 
 @pytest.mark.parametrize("suffix", [".mp3", ".ogg", ".opus", ".flac", ".m4a"])
-def test_each_audio_format_imports_with_its_mime_type(media_root, tmp_path, client, suffix):
+def test_each_audio_format_kept_imports_with_its_mime_type(media_root, tmp_path, client, suffix, caplog):
     files = [make_audio(tmp_path / f"{c}{suffix}", seconds, freq) for c, seconds, freq in
              (("a", 0.6, 300), ("b", 1.3, 500))]
     manifest = write_csv(tmp_path / "m.csv", [(f.name, f.stem, "one", "") for f in files])
-    stimuli = list(import_(manifest).values())
+    with caplog.at_level(logging.WARNING, logger="stimuli"):
+        stimuli = list(import_(manifest, "mine", "--keep-audio-format").values())
+    assert "encoded size can still be read from its first bytes" in caplog.text
     assert len({s.size for s in stimuli}) == 1
     expected = {".mp3": "audio/mpeg", ".ogg": "audio/ogg", ".opus": "audio/ogg", ".flac": "audio/flac",
                 ".m4a": "audio/mp4"}[suffix]
@@ -142,6 +145,40 @@ def test_each_audio_format_imports_with_its_mime_type(media_root, tmp_path, clie
         r = client.get(f"/m/{s.id}")
         assert r["Content-Type"] == expected and int(r["Content-Length"]) == s.size
         media.check_decodes(media_root / "stimuli" / s.file_name, seconds=100)
+
+
+@pytest.mark.parametrize("suffix, codec", [(".mp3", "pcm_s16le"), (".opus", "pcm_s16le"), (".m4a", "pcm_s16le"),
+                                           (".flac", "pcm_s24le")])
+def test_compressed_audio_is_stored_as_pcm_wav_whose_first_bytes_do_not_tell_the_conditions_apart(
+        media_root, tmp_path, client, suffix, codec):
+    """A compressed file padded to its item's size still states its encoded size in its first bytes (the
+    FLAC padding block, the ID3 tag, the Ogg comment page, the MP4 sample table): by default an item's
+    audio is stored as PCM WAV, the samples the browser would decode, whose size follows from duration,
+    rate and channels. Three conditions of one length whose encoded sizes differ (a tone, noise, silence)
+    get files alike up to their samples."""
+    extra = {".flac": ["-sample_fmt", "s32", "-bits_per_raw_sample", "24"], ".mp3": ["-q:a", "2"]}.get(suffix, [])
+    sources = {"tone": "sine=frequency=440:sample_rate=48000:duration=1",
+               "noise": "anoisesrc=color=white:sample_rate=48000:duration=1",
+               "silence": "anullsrc=r=48000:cl=mono:d=1"}
+    paths = {}
+    for condition, graph in sources.items():
+        paths[condition] = tmp_path / f"{condition}{suffix}"
+        ffmpeg("-f", "lavfi", "-i", graph, "-ac", "1", *AUDIO_CODECS[suffix], *extra, paths[condition])
+    assert len({p.stat().st_size for p in paths.values()}) == 3   # the encoded sizes differ
+    manifest = write_csv(tmp_path / "m.csv", [(p.name, c, "one", "") for c, p in paths.items()])
+    stimuli = {s.condition: s for s in import_(manifest).values()}
+    served = {c: (media_root / "stimuli" / s.file_name).read_bytes() for c, s in stimuli.items()}
+    assert {s.file_name.rpartition(".")[2] for s in stimuli.values()} == {"wav"}
+    assert len({len(data) for data in served.values()}) == 1 and len(set(served.values())) == 3
+    header = {data[:data.index(b"data") + 8] for data in served.values()}   # RIFF, fmt and the data size
+    assert len(header) == 1, header
+    for c, s in stimuli.items():
+        assert client.get(f"/m/{s.id}")["Content-Type"] == "audio/wav"
+        stored = media_root / "stimuli" / s.file_name
+        assert media.inspect(stored).audio_codec == codec
+        # the samples are the source's as ffmpeg decodes them (exactly, for 24-bit FLAC)
+        fmt = "s24le" if codec == "pcm_s24le" else "s16le"
+        assert decoded(stored, "a", fmt) == decoded(paths[c], "a", fmt)
 
 
 @pytest.mark.parametrize("suffix, mime", [(".mp4", "video/mp4"), (".webm", "video/webm")])
@@ -232,25 +269,30 @@ def test_bad_files_are_named_with_their_reason_and_the_good_ones_imported(media_
     leftovers = [p.name for folder in (media_root / "stimuli", media_root / "masters") for p in folder.iterdir()
                  if "partial" in p.name]
     assert leftovers == []
-    # --transcode re-encodes the 32-bit wav into what the item's other file is (16-bit PCM wav).
+    # --transcode re-encodes the 32-bit wav into what the item's other file is (PCM wav; 24-bit, the most
+    # browsers play, for a source of more than 16 bits).
     with pytest.raises(CommandError):
         call_command("import_stimuli", str(tmp_path / "m.csv"), "--set", "bad", "--transcode")
     rows = {s.condition: s for s in Stimulus.objects.filter(stimulus_set__name="bad")}
     assert sorted(rows) == ["A", "D"] and rows["D"].file_name.endswith(".wav")
-    assert media.inspect(media_root / "stimuli" / rows["D"].file_name).audio_codec == "pcm_s16le"
+    assert media.inspect(media_root / "stimuli" / rows["D"].file_name).audio_codec == "pcm_s24le"
     assert rows["A"].size == rows["D"].size
 
 
 def test_an_item_mixing_formats_is_refused_or_transcoded_to_one(media_root, tmp_path):
-    a, b = make_audio(tmp_path / "a.wav", 0.5), make_audio(tmp_path / "b.mp3", 0.5)
+    a, b = make_audio(tmp_path / "a.ogg", 0.5), make_audio(tmp_path / "b.mp3", 0.5)
     write_csv(tmp_path / "m.csv", [(a.name, "A", "s1", ""), (b.name, "B", "s1", "")])
-    message = errors_of(tmp_path / "m.csv")
-    assert "line 2 (a.wav): item 's1' mixes file formats (wav here, flac for its other files)" in message
-    assert "line 3 (b.mp3): item 's1' mixes file formats (mp3 here, flac" in message
+    message = errors_of(tmp_path / "m.csv", "--keep-audio-format")
+    assert "line 2 (a.ogg): item 's1' mixes file formats (ogg here, wav for its other files)" in message
+    assert "line 3 (b.mp3): item 's1' mixes file formats (mp3 here, wav" in message
     assert not Stimulus.objects.exists()
-    call_command("import_stimuli", str(tmp_path / "m.csv"), "--set", "bad", "--transcode")
+    call_command("import_stimuli", str(tmp_path / "m.csv"), "--set", "bad", "--transcode", "--keep-audio-format")
     rows = list(Stimulus.objects.all())
-    assert {r.file_name.rpartition(".")[2] for r in rows} == {"flac"} and len({r.size for r in rows}) == 1
+    assert {r.file_name.rpartition(".")[2] for r in rows} == {"wav"} and len({r.size for r in rows}) == 1
+    # without --keep-audio-format, playable compressed audio goes to PCM wav with no --transcode
+    call_command("import_stimuli", str(tmp_path / "m.csv"), "--set", "good")
+    rows = list(Stimulus.objects.filter(stimulus_set__name="good"))
+    assert {r.file_name.rpartition(".")[2] for r in rows} == {"wav"} and len({r.size for r in rows}) == 1
 
 
 def test_a_changed_source_under_the_same_item_and_condition_is_refused(media_root, tmp_path):
@@ -397,8 +439,36 @@ def test_transcode_turns_unplayable_video_into_h264_mp4_and_tags_never_survive(m
         assert (info.container, info.video_codec, info.playable) == ("mp4", "h264", True)
         assert rows[condition].file_name.endswith(".mp4")
     assert rows["jdbn3"].size == rows["original"].size
-    assert rows["separate"].file_name.endswith(".mp3")  # playable as it is: only stripped
+    assert rows["separate"].file_name.endswith(".wav")  # playable compressed audio: decoded to PCM
     for row in rows.values():
         served = media_root / "stimuli" / row.file_name
         assert media.blind_leaks(served) == []
         assert b"jdbn3" not in served.read_bytes() and b"separate" not in served.read_bytes()
+
+
+def test_manifest_values_no_database_stores_are_refused_naming_line_and_field(media_root, tmp_path):
+    """Red-team findings, each once a traceback (and a 500 on the upload page): JSON nested a thousand
+    deep (RecursionError), a number that overflows to infinity (the JSON column's check), a NUL character
+    (PostgreSQL's text and jsonb; SQLite kept it silently); and a CSV field over the csv module's limit
+    was reported one line early. Nothing is imported."""
+    make_audio(tmp_path / "a.wav", 0.3)
+    make_audio(tmp_path / "b.wav", 0.3, 600)
+    (tmp_path / "deep.json").write_text("[" * 1000 + "]" * 1000)
+    assert "nested too deeply" in errors_of(tmp_path / "deep.json")
+    (tmp_path / "nested.json").write_text(json.dumps([
+        {"file": "a.wav", "condition": "A", "item": "s1", "x": json.loads("[" * 30 + "]" * 30)}]))
+    assert "line 1, field x: nested more than 20 levels" in errors_of(tmp_path / "nested.json")
+    (tmp_path / "big.json").write_text('[\n{"file": "a.wav", "condition": "A", "item": "s1", "loud": 1e400},\n'
+                                       '{"file": "b.wav", "condition": "B", "item": "s1", "x": {"y": [-1e999]}}\n]')
+    message = errors_of(tmp_path / "big.json")
+    assert "line 2, field loud: inf is not a finite number" in message
+    assert "line 3, field x: -inf is not a finite number" in message
+    (tmp_path / "nul.csv").write_text("file,condition,item,note\na.wav,A,s1,ok\nb.wav,B,s1,a\x00b\n")
+    assert "line 3, field note: contains a NUL character" in errors_of(tmp_path / "nul.csv")
+    (tmp_path / "nul.json").write_text(json.dumps([{"file": "a.wav", "condition": "A\u0000", "item": "s1"}]))
+    assert "line 1, field condition: contains a NUL character" in errors_of(tmp_path / "nul.json")
+    (tmp_path / "wide.csv").write_text("file,condition,item,note\na.wav,A,s1,ok\nb.wav,B,s1," + "x" * 200_000 + "\n")
+    assert "line 3: field larger than field limit" in errors_of(tmp_path / "wide.csv")
+    (tmp_path / "zw.csv").write_text("file,condition,item\na.wav,A,s1\nb.wav,A\u200b,s1\n", encoding="utf-8")
+    assert "line 3, field condition: contains the invisible character U+200B" in errors_of(tmp_path / "zw.csv")
+    assert not Stimulus.objects.exists()

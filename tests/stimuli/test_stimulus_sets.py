@@ -85,7 +85,7 @@ def test_the_preview_plays_audio_in_an_audio_player_and_video_in_a_video_player(
     assert f'<audio id="player" src="/m/{one.id}" controls' in page and "<video" not in page
     page = client.get(reverse("stimulus_preview", args=["gestures", video.id])).content.decode()
     assert f'<video id="player" src="/m/{video.id}" controls' in page
-    assert client.get(f"/m/{one.id}")["Content-Type"] == "audio/flac"
+    assert client.get(f"/m/{one.id}")["Content-Type"] == "audio/wav"   # compressed audio is stored as PCM
 
 
 def test_the_study_dashboard_links_its_stimulus_set(client, imported):

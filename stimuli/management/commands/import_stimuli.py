@@ -15,14 +15,18 @@ class Command(BaseCommand):
         parser.add_argument("manifest", help="CSV or JSON manifest; relative file paths resolve against its folder")
         parser.add_argument("--set", dest="set_name", required=True, help="name of the stimulus set (a slug)")
         parser.add_argument("--transcode", action="store_true",
-                            help="re-encode files browsers do not play (video to H.264/AAC MP4, audio to FLAC), "
-                                 "and items that mix formats to one")
+                            help="re-encode files browsers do not play (video to H.264/AAC MP4, audio to PCM "
+                                 "WAV), and items that mix formats to one")
+        parser.add_argument("--keep-audio-format", action="store_true",
+                            help="store compressed audio (FLAC, MP3, Ogg, M4A, WebM) as it is instead of as PCM "
+                                 "WAV; its padding then lets a rater read each file's encoded size")
 
     def handle(self, *args, **opts):
         name = opts["set_name"]
         verbose = opts["verbosity"] > 1
         try:
             result = import_stimuli(opts["manifest"], name, transcode=opts["transcode"],
+                                    keep_audio_format=opts["keep_audio_format"],
                                     progress=self.stdout.write if verbose else None)
         except (ManifestError, ImportError_, RegistrationError) as error:
             raise CommandError(str(error)) from None
