@@ -110,6 +110,9 @@ def _walk(node, path, lines, problems, seen_nodes, depth):
         return
     if not isinstance(node, yaml.ScalarNode):
         seen_nodes.add(id(node))
+    elif "\x00" in node.value:   # PostgreSQL's text and jsonb refuse it; SQLite would keep it silently
+        problems.append(Problem(path, node.start_mark.line + 1, "contains a NUL character"))
+        return
     lines[path] = node.start_mark.line + 1
     if isinstance(node, yaml.MappingNode):
         seen: dict[str, int] = {}
@@ -119,6 +122,9 @@ def _walk(node, path, lines, problems, seen_nodes, depth):
                                         f"keys must be plain names, not {getattr(key_node, 'value', '?')!r}"))
                 continue
             key = key_node.value
+            if "\x00" in key:
+                problems.append(Problem(path, key_node.start_mark.line + 1, "a key contains a NUL character"))
+                continue
             child = f"{path}.{key}" if path else key
             if key in seen:
                 problems.append(Problem(child, key_node.start_mark.line + 1, f"given twice (first on line {seen[key]})"))

@@ -150,6 +150,9 @@ def test_aliases_deep_nesting_tags_and_odd_keys_are_refused_with_lines():
     assert any("nested more than 20 levels deep" in m for _, _, m in problems(deep))
     assert problems("study: !!python/object:os.system x\n")[0][1] == 1
     assert problems("study: x\n1: one\n") == [("", 2, "keys must be plain names, not '1'")]
+    # a NUL (YAML's "\0" escape) was a DataError traceback on PostgreSQL and stored silently on SQLite
+    assert ("title", 2, "contains a NUL character") in problems(MINIMAL.replace("title:", 'title: "a\\0b"\nx:', 1))
+    assert ("", 2, "a key contains a NUL character") in problems('study: x\n"a\\0": 1\n')
 
 
 def test_any_mangled_file_gives_a_spec_or_a_study_file_error():
