@@ -53,20 +53,33 @@ def _save(upload, target):
             out.write(chunk)
 
 
-def _manifest_paths(path) -> dict:
-    """File name -> the relative paths under which the manifest lists it (none outside its folder)."""
+def _manifest_paths(path) -> tuple[dict, list[str]]:
+    """(file name -> the relative path under which the manifest lists it, problems). On the web a
+    manifest names the files uploaded with it: an absolute path or one that climbs out of its folder
+    would import whatever the server holds there, and two paths that end in the same name would both get
+    one upload (files are matched to the manifest by name)."""
     from stimuli.manifest import ManifestError, manifest_rows
 
     try:
         rows = manifest_rows(path)
     except (ManifestError, ValueError, OSError):
-        return {}  # the import itself reports what is wrong with the manifest
+        return {}, []  # the import itself reports what is wrong with the manifest
     out: dict = {}
-    for _, values, _ in rows:
-        relative = Path(str((values or {}).get("file") or ""))
-        if relative.parts and not relative.is_absolute() and ".." not in relative.parts:
-            out.setdefault(relative.name, []).append(relative)
-    return out
+    problems = []
+    for line, values, _ in rows:
+        text = str((values or {}).get("file") or "")
+        relative = Path(text)
+        if not relative.parts or relative.name in ("", ".", ".."):
+            continue   # the import names an empty or missing file
+        if relative.is_absolute() or text.startswith("~") or ".." in relative.parts:
+            problems.append(f"line {line}, field file: {text}: a manifest uploaded here names the files uploaded "
+                            "with it (a path inside its folder, without .. or a leading / or ~)")
+        elif relative.name in out and out[relative.name] != relative:
+            problems.append(f"line {line}, field file: {text}: another line names a file {relative.name!r} too "
+                            f"({out[relative.name]}); uploaded files are matched by name: give them distinct names")
+        else:
+            out[relative.name] = relative
+    return out, problems
 
 
 def _import_manifest(request, set_name):
@@ -81,16 +94,34 @@ def _import_manifest(request, set_name):
         _save(manifest, manifest_path)
         # The manifest's relative paths resolve against its folder: each uploaded file goes where the
         # manifest names a file of that name (media/s1.wav), or beside the manifest.
-        wanted = _manifest_paths(manifest_path)
+        wanted, problems = _manifest_paths(manifest_path)
+        uploads: dict = {}
         for upload in request.FILES.getlist("media"):
-            name = get_valid_filename(Path(upload.name).name)
-            for relative in wanted.get(name, [Path(name)]):
-                _save(upload, Path(folder) / relative)
+            name = Path(upload.name.replace("\\", "/")).name
+            if name in ("", ".", ".."):
+                problems.append(f"an uploaded media file has no usable name ({upload.name!r})")
+                continue
+            if name in uploads:
+                problems.append(f"two uploaded files are named {name!r}; give them distinct names")
+                continue
+            uploads[name] = upload
+            relative = wanted.get(name) or Path(get_valid_filename(name))
+            if relative.name == manifest_path.name and relative.parent == Path("."):
+                problems.append(f"an uploaded media file is named {name!r}, as the manifest is")
+                continue
+            _save(upload, Path(folder) / relative)
+        if problems:
+            return problems
         try:
             result = import_stimuli(manifest_path, set_name, transcode=request.POST.get("transcode") == "yes")
         except (ManifestError, ImportError_, RegistrationError) as error:
-            return [str(error).replace(folder + "/", "")]
-    return [f.replace(folder + "/", "") for f in result.failed]
+            return [_hide_folder(str(error), folder)]
+    return [_hide_folder(f, folder) for f in result.failed]
+
+
+def _hide_folder(message: str, folder: str) -> str:
+    """A message without the server's temporary folder (a manifest line of "." names it whole)."""
+    return message.replace(folder + "/", "").replace(folder, ".")
 
 
 def _render(request, context, status=200):

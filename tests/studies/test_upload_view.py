@@ -145,3 +145,61 @@ def test_a_set_name_that_is_not_a_slug_is_refused_before_any_file_is_written(cli
         assert "design.stimulus_set" in response.content.decode() and "not a stimulus set name" in response.content.decode()
     assert not StimulusSet.objects.exists() and not Study.objects.exists()
     assert set(tmp_path.rglob("*")) == before and not (tmp_path.parent / "escaped.json").exists()
+
+
+def upload_tones(client, tmp_path, manifest, media):
+    text = FILE.replace("stimulus_set: small", "stimulus_set: tones").replace("[original, jdbn3]", "[low, high]")
+    if not User.objects.filter(is_staff=True).exists():
+        staff(client)
+    return client.post(reverse("study_upload"), {
+        "study_file": SimpleUploadedFile("tones.yaml", text.encode()),
+        "manifest": SimpleUploadedFile("manifest.csv", manifest.encode()), "media": media})
+
+
+def test_a_manifest_may_not_name_files_outside_its_upload(client, db, settings, tmp_path):
+    """Absolute paths and .. would import whatever the server holds there (red-team finding): refused,
+    naming the line, with nothing imported and no study made."""
+    from stimuli.models import Stimulus
+
+    settings.STIMULI_ROOT = tmp_path / "served"
+    outside = {c: tone(tmp_path / f"server-{c}.wav", 300 if c == "low" else 900) and tmp_path / f"server-{c}.wav"
+               for c in ("low", "high")}
+    depth = "../" * 12
+    manifest = (f"file,condition,item\n{outside['low']},low,i1\n{depth}{str(outside['high']).lstrip('/')},high,i1\n"
+                f"~/x.wav,low,i2\n")
+    response = upload_tones(client, tmp_path, manifest, [])
+    assert response.status_code == 400
+    page = response.content.decode()
+    for line in (2, 3, 4):
+        assert f"line {line}, field file:" in page and "a manifest uploaded here names the files uploaded" in page
+    assert not Stimulus.objects.exists() and not Study.objects.exists()
+
+
+def test_two_manifest_paths_with_one_file_name_are_refused_not_given_one_upload(client, db, settings, tmp_path):
+    """Uploads are matched to the manifest by name: m3/s1.wav and f3/s1.wav would both have received the
+    last upload named s1.wav, two conditions stored from one file (red-team finding)."""
+    from stimuli.models import Stimulus
+
+    settings.STIMULI_ROOT = tmp_path / "served"
+    low, high = tone(tmp_path / "a.wav", 300), tone(tmp_path / "b.wav", 900)
+    manifest = "file,condition,item\nlow/s1.wav,low,i1\nhigh/s1.wav,high,i1\n"
+    response = upload_tones(client, tmp_path, manifest, [SimpleUploadedFile("s1.wav", low),
+                                                         SimpleUploadedFile("s1.wav", high)])
+    assert response.status_code == 400
+    page = response.content.decode()
+    assert "line 3, field file: high/s1.wav: another line names a file &#x27;s1.wav&#x27; too" in page
+    assert "two uploaded files are named &#x27;s1.wav&#x27;" in page
+    assert not Stimulus.objects.exists() and not Study.objects.exists()
+
+
+def test_uploaded_names_with_spaces_match_the_manifest_and_no_server_folder_is_shown(client, db, settings, tmp_path):
+    settings.STIMULI_ROOT = tmp_path / "served"
+    names = {(item, c): f"{item} {c} (v2).wav" for item in ("i1", "i2") for c in ("low", "high")}
+    manifest = "file,condition,item\n" + "".join(f"media/{name},{c},{item}\n" for (item, c), name in names.items())
+    media = [SimpleUploadedFile(name, tone(tmp_path / f"{item}{c}.wav", 300 if c == "low" else 900))
+             for (item, c), name in names.items()]
+    response = upload_tones(client, tmp_path, manifest, media)
+    assert response.status_code == 302, response.content.decode()
+    assert Study.objects.get(slug="uploaded").stimulus_set.stimuli.count() == 4
+    response = upload_tones(client, tmp_path, "file,condition,item\n.,low,i9\n", [])
+    assert response.status_code == 400 and "/tmp" not in response.content.decode()
