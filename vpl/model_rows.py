@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from django.db import connection
+from django.db.backends.utils import CursorWrapper
 from django.db.models import Field, Model
 
 
@@ -66,17 +67,26 @@ def _insert_sql(model: type[Model]) -> tuple[list[Field], str, bool]:
     return _INSERTS[model]
 
 
+def _prepared(instance: Model, fields: list[Field], add: bool) -> list[Any]:
+    """The fields' values as the ORM sends them (``pre_save``, then ``get_db_prep_save``)."""
+    return [f.get_db_prep_save(f.pre_save(instance, add), connection) for f in fields]
+
+
+def _inserted(instance: Model, cursor: CursorWrapper, returning: bool) -> Model:
+    """Mark the instance as stored, its automatic primary key taken from the INSERT's RETURNING."""
+    if returning:
+        instance.pk = cursor.fetchone()[0]
+    instance._state.adding, instance._state.db = False, connection.alias
+    return instance
+
+
 def insert(instance: Model) -> Model:
     """INSERT a new instance, as ``save()`` would: every concrete field but an automatic primary key, which
     is then set from the database's RETURNING."""
     fields, sql, returning = _insert_sql(type(instance))
-    values = [f.get_db_prep_save(f.pre_save(instance, True), connection) for f in fields]
     with connection.cursor() as cursor:
-        cursor.execute(sql, values)
-        if returning:
-            instance.pk = cursor.fetchone()[0]
-    instance._state.adding, instance._state.db = False, connection.alias
-    return instance
+        cursor.execute(sql, _prepared(instance, fields, True))
+        return _inserted(instance, cursor, returning)
 
 
 def _update_sql(model: type[Model], names: tuple[str, ...]) -> tuple[list[Field], str]:
@@ -93,9 +103,8 @@ def update(instance: Model, names: tuple[str, ...]) -> None:
     """UPDATE the named fields of an instance's row, as ``save(update_fields=names)`` would, less its check
     that the row still exists (the callers hold the row's lock)."""
     fields, sql = _update_sql(type(instance), names)
-    values = [f.get_db_prep_save(f.pre_save(instance, False), connection) for f in fields]
     with connection.cursor() as cursor:
-        cursor.execute(sql, values + [instance.pk])
+        cursor.execute(sql, _prepared(instance, fields, False) + [instance.pk])
 
 
 def insert_and_update(new: Model, existing: Model, names: tuple[str, ...]) -> Model:
@@ -109,11 +118,7 @@ def insert_and_update(new: Model, existing: Model, names: tuple[str, ...]) -> Mo
         return new
     new_fields, insert_sql, returning = _insert_sql(type(new))
     old_fields, update_sql = _update_sql(type(existing), names)
-    values = [f.get_db_prep_save(f.pre_save(existing, False), connection) for f in old_fields] + [existing.pk]
-    values += [f.get_db_prep_save(f.pre_save(new, True), connection) for f in new_fields]
+    values = _prepared(existing, old_fields, False) + [existing.pk] + _prepared(new, new_fields, True)
     with connection.cursor() as cursor:
         cursor.execute(f"WITH updated AS ({update_sql}) {insert_sql}", values)
-        if returning:
-            new.pk = cursor.fetchone()[0]
-    new._state.adding, new._state.db = False, connection.alias
-    return new
+        return _inserted(new, cursor, returning)

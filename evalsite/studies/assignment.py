@@ -13,7 +13,7 @@ from vpl.model_rows import ModelColumns
 
 from .kinds import get_kind, rater_seed
 from .models import DONE, ENDED, Rater, Response, Study, Trial
-from .plain_sql import build_rater, rater_columns, rater_sql
+from .plain_sql import rater_columns, rater_sql, read_rater
 from .studyfile import study_design_hash
 from .recruitment import note_platform_ids
 
@@ -265,12 +265,10 @@ def rater_with_trial_list(token: str) -> tuple[Rater, list[tuple]]:
     rater_with_study) and its trial list (for RaterTrials' ``listed``); Http404 when there is none. Not for
     a submit, whose list must be read after its lock: on PostgreSQL the subquery would see the statement's
     snapshot, from before a concurrent answer that committed while the lock was awaited."""
-    with connection.cursor() as cursor:
-        cursor.execute(rater_sql(False, _trial_list_column()), [token])
-        row = cursor.fetchone()
-    if row is None:
+    found = read_rater(rater_sql(False, _trial_list_column()), [token])
+    if found is None:
         raise Http404("no such rater")
-    rater, (listed,) = build_rater(row)
+    rater, (listed,) = found
     return rater, decode_trial_list(listed)
 
 
@@ -317,12 +315,10 @@ def rater_with_trial(token: str, trial_id: str) -> tuple[Rater | None, tuple | N
     change to a rater's list after admission (an answer) updates the rater's row in the same transaction,
     so the list is current when the locked row is the version the snapshot saw (the same xmin); otherwise
     None, and RaterTrials reads the list again, after the lock."""
-    with connection.cursor() as cursor:
-        cursor.execute(_submit_read_sql(), [trial_id, token])
-        row = cursor.fetchone()
-    if row is None:
+    found = read_rater(_submit_read_sql(), [trial_id, token])
+    if found is None:
         return None, None, None
-    rater, extra = build_rater(row)
+    rater, extra = found
     postgres = connection.vendor == "postgresql"
     current, listed = (extra[-1], extra[-2]) if postgres else (connection.vendor == "sqlite", extra[-1])
     trial_row = tuple(extra[:len(_trial_columns()) + len(MEDIA_COLUMNS) + 1])

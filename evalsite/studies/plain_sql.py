@@ -47,12 +47,19 @@ def build_rater(row: Sequence[Any]) -> tuple[Rater, Sequence[Any]]:
     return rater, row[m:]
 
 
+def read_rater(sql: str, params: Sequence[Any]) -> tuple[Rater, Sequence[Any]] | None:
+    """The rater, its study attached, and the extra columns of the row a rater_sql statement reads; None
+    when there is no such rater."""
+    with connection.cursor() as cursor:
+        cursor.execute(sql, params)
+        row = cursor.fetchone()
+    return None if row is None else build_rater(row)
+
+
 def rater_with_study(token: str, lock: bool = False) -> Rater | None:
     """The rater whose token this is, its study attached (one query), or None. ``lock``: as rater_sql."""
-    with connection.cursor() as cursor:
-        cursor.execute(rater_sql(lock), [token])
-        row = cursor.fetchone()
-    return None if row is None else build_rater(row)[0]
+    found = read_rater(rater_sql(lock), [token])
+    return None if found is None else found[0]
 
 
 def rater_or_404(token: str) -> Rater:

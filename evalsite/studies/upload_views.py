@@ -95,16 +95,16 @@ def _import_manifest(request, set_name):
         # The manifest's relative paths resolve against its folder: each uploaded file goes where the
         # manifest names a file of that name (media/s1.wav), or beside the manifest.
         wanted, problems = _manifest_paths(manifest_path)
-        uploads: dict = {}
+        uploaded: set[str] = set()
         for upload in request.FILES.getlist("media"):
             name = Path(upload.name.replace("\\", "/")).name
             if name in ("", ".", ".."):
                 problems.append(f"an uploaded media file has no usable name ({upload.name!r})")
                 continue
-            if name in uploads:
+            if name in uploaded:
                 problems.append(f"two uploaded files are named {name!r}; give them distinct names")
                 continue
-            uploads[name] = upload
+            uploaded.add(name)
             relative = wanted.get(name) or Path(get_valid_filename(name))
             if relative.name == manifest_path.name and relative.parent == Path("."):
                 problems.append(f"an uploaded media file is named {name!r}, as the manifest is")
