@@ -233,37 +233,104 @@ def _mix(row, flat, start, N, n, coef):
         k += 1
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _mix3(r0, r1, r2, flat, start, N, n, e0, e1, e2):
+    """_mix for three rows at once, coefficients e0, e1 and e2: each source value loaded serves three sums
+    (loads, not arithmetic, bound the recursion). Each row adds its terms in _mix's order."""
+    K = len(e0)
+    r0[:] = 0.0
+    r1[:] = 0.0
+    r2[:] = 0.0
+    k = 0
+    while k + 4 <= K:
+        a0, a1, a2, a3 = e0[k], e0[k + 1], e0[k + 2], e0[k + 3]
+        b0, b1, b2, b3 = e1[k], e1[k + 1], e1[k + 2], e1[k + 3]
+        c0, c1, c2, c3 = e2[k], e2[k + 1], e2[k + 2], e2[k + 3]
+        s0 = flat[k * N + start:k * N + start + n]
+        s1 = flat[(k + 1) * N + start:(k + 1) * N + start + n]
+        s2 = flat[(k + 2) * N + start:(k + 2) * N + start + n]
+        s3 = flat[(k + 3) * N + start:(k + 3) * N + start + n]
+        for l in range(n):
+            x0, x1, x2, x3 = s0[l], s1[l], s2[l], s3[l]
+            r0[l] = r0[l] + x0 * a0 + x1 * a1 + x2 * a2 + x3 * a3
+            r1[l] = r1[l] + x0 * b0 + x1 * b1 + x2 * b2 + x3 * b3
+            r2[l] = r2[l] + x0 * c0 + x1 * c1 + x2 * c2 + x3 * c3
+        k += 4
+    while k < K:
+        a0, b0, c0, s0 = e0[k], e1[k], e2[k], flat[k * N + start:k * N + start + n]
+        for l in range(n):
+            x0 = s0[l]
+            r0[l] += x0 * a0
+            r1[l] += x0 * b0
+            r2[l] += x0 * c0
+        k += 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _mix_rows(out, start_out, N_out, flat, start, N, n, coefs):
+    """out[r N_out + start_out + l] = sum_k coefs[r, k] flat[k N + start + l] for every row r and l < n:
+    one step of the recursion. Three rows at a time (_mix3; about 12% faster than one at a time with 12
+    states), the rest one by one."""
+    K = coefs.shape[0]
+    r = 0
+    while r + 3 <= K:
+        _mix3(out[r * N_out + start_out:r * N_out + start_out + n],
+              out[(r + 1) * N_out + start_out:(r + 1) * N_out + start_out + n],
+              out[(r + 2) * N_out + start_out:(r + 2) * N_out + start_out + n],
+              flat, start, N, n, coefs[r], coefs[r + 1], coefs[r + 2])
+        r += 3
+    while r < K:
+        _mix(out[r * N_out + start_out:r * N_out + start_out + n], flat, start, N, n, coefs[r])
+        r += 1
+
+
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 def _pair_sums(xi, alpha, start, N, w, L, n):
     """xi[i, j] += sum_l alpha[i N + start + l] w[j L + l] for l < n: step t's share of Eq 12 (before the
-    factor A_ij), from alpha_t and w = O_t+1 beta_t+1 / c_t+1 while both are in cache. Four j at a time,
-    so each alpha value loaded serves four sums; reassociation lets the compiler split the sums across SIMD
-    lanes (xi is a sum over every frame, in no order the scalar kernels share: a matrix product there)."""
+    factor A_ij), from alpha_t and w = O_t+1 beta_t+1 / c_t+1 while both are in cache. Two i and four j at
+    a time, so each value loaded serves two or four sums; reassociation lets the compiler split the sums
+    across SIMD lanes (xi is a sum over every frame, in no order the scalar kernels share: a matrix product
+    there)."""
     K = xi.shape[0]
-    for i in range(K):
+    for i in range(0, K, 2):
+        pair = i + 1 < K   # an odd last row is paired with itself, and its second sums dropped
+        i2 = i + 1 if pair else i
         a = alpha[i * N + start:i * N + start + n]
+        a2 = alpha[i2 * N + start:i2 * N + start + n]
         j = 0
         while j + 4 <= K:
             b0, b1 = w[j * L:j * L + n], w[(j + 1) * L:(j + 1) * L + n]
             b2, b3 = w[(j + 2) * L:(j + 2) * L + n], w[(j + 3) * L:(j + 3) * L + n]
-            s0 = s1 = s2 = s3 = 0.0
+            s0 = s1 = s2 = s3 = u0 = u1 = u2 = u3 = 0.0
             for l in range(n):
-                x = a[l]
+                x, y = a[l], a2[l]
                 s0 += x * b0[l]
                 s1 += x * b1[l]
                 s2 += x * b2[l]
                 s3 += x * b3[l]
+                u0 += y * b0[l]
+                u1 += y * b1[l]
+                u2 += y * b2[l]
+                u3 += y * b3[l]
             xi[i, j] += s0
             xi[i, j + 1] += s1
             xi[i, j + 2] += s2
             xi[i, j + 3] += s3
+            if pair:
+                xi[i2, j] += u0
+                xi[i2, j + 1] += u1
+                xi[i2, j + 2] += u2
+                xi[i2, j + 3] += u3
             j += 4
         while j < K:
             b = w[j * L:j * L + n]
-            acc = 0.0
+            s0 = u0 = 0.0
             for l in range(n):
-                acc += a[l] * b[l]
-            xi[i, j] += acc
+                s0 += a[l] * b[l]
+                u0 += a2[l] * b[l]
+            xi[i, j] += s0
+            if pair:
+                xi[i2, j] += u0
             j += 1
 
 
@@ -303,11 +370,9 @@ def _lanes_kernel(obs2, alpha2, active, offsets, startprob, transmat, want_stats
                     row[l] = p0 * orow[l]
                     sums[l] += row[l]
         else:
-            p = offsets[t - 1]
+            _mix_rows(alpha, o, N, alpha, offsets[t - 1], N, n, transmat_t)
             for j in range(K):
-                row = alpha[j * N + o:j * N + o + n]
-                _mix(row, alpha, p, N, n, transmat_t[j])
-                orow = obs[j * N + o:j * N + o + n]
+                row, orow = alpha[j * N + o:j * N + o + n], obs[j * N + o:j * N + o + n]
                 for l in range(n):
                     row[l] *= orow[l]
                     sums[l] += row[l]
@@ -323,8 +388,7 @@ def _lanes_kernel(obs2, alpha2, active, offsets, startprob, transmat, want_stats
         n, o = active[t], offsets[t]
         n1 = active[t + 1] if t + 1 < T else 0
         if n1 > 0:
-            for i in range(K):
-                _mix(new[i * L:i * L + n1], w, 0, L, n1, transmat[i])
+            _mix_rows(new, 0, L, w, 0, L, n1, transmat)
             if want_stats:
                 _pair_sums(xi, alpha, o, N, w, L, n1)
         # the sequences that end at t start from beta = 1 and have no next frame

@@ -184,13 +184,16 @@ def test_many_sequences_match_enumeration():
     np.testing.assert_allclose(first, sum(b[1][0] for b in brute), atol=1e-10)
 
 
-def test_many_sequences_equal_one_at_a_time():
-    """The batched recursion does each sequence's arithmetic in the scalar kernel's order."""
+@pytest.mark.parametrize("n_states", [1, 2, 4, 5, 6, 7])
+def test_many_sequences_equal_one_at_a_time(n_states):
+    """The batched recursion does each sequence's arithmetic in the scalar kernel's order. (It mixes three
+    states' rows at a time and pairs two rows of the pairwise sums: counts of states that leave one or two
+    rows over take the remaining paths.)"""
     rng = np.random.default_rng(12)
     lengths = np.array([300, 1, 57, 300, 2, 129, 88, 17, 250, 5, 300, 64])
     starts = np.concatenate([[0], np.cumsum(lengths)])
-    log_obs_ = rng.normal(scale=4.0, size=(starts[-1], 6))
-    startprob, transmat = rng.dirichlet(np.ones(6)), rng.dirichlet(np.ones(6), size=6)
+    log_obs_ = rng.normal(scale=4.0, size=(starts[-1], n_states))
+    startprob, transmat = rng.dirichlet(np.ones(n_states)), rng.dirichlet(np.ones(n_states), size=n_states)
     ll, gamma, xi, first = kernels.chain_forward_backward(log_obs_, starts, startprob, transmat, True)
     parts = [kernels.chain_forward_backward(log_obs_[a:b], np.array([0, b - a]), startprob, transmat, True)
              for a, b in zip(starts[:-1], starts[1:])]
