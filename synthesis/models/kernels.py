@@ -189,12 +189,14 @@ def _lanes_forward_backward(log_obs, starts, startprob, transmat, want_stats):
 @njit(cache=True, nogil=True)
 def _shift_columns(x):
     """Subtract each column's maximum from x (K, N) in place; returns the maxima (N,). A block of columns
-    at a time, so the subtraction finds them still in cache (one pass through memory, not two)."""
+    at a time, so the subtraction finds them still in cache (one pass through memory, not two): 64 columns,
+    whose K rows stay in the first-level cache (1.05 ms on the bench's 12 x 183,212, against 1.9 ms with
+    512 and 1.3 ms with 32)."""
     K, N = x.shape
     flat = x.ravel()
     shift = np.empty(N)
-    for lo in range(0, N, 512):
-        hi = min(lo + 512, N)
+    for lo in range(0, N, 64):
+        hi = min(lo + 64, N)
         top = shift[lo:hi]
         top[:] = flat[lo:hi]
         for k in range(1, K):
@@ -287,50 +289,64 @@ def _mix_rows(out, start_out, N_out, flat, start, N, n, coefs):
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 def _pair_sums(xi, alpha, start, N, w, L, n):
     """xi[i, j] += sum_l alpha[i N + start + l] w[j L + l] for l < n: step t's share of Eq 12 (before the
-    factor A_ij), from alpha_t and w = O_t+1 beta_t+1 / c_t+1 while both are in cache. Two i and four j at
-    a time, so each value loaded serves two or four sums; reassociation lets the compiler split the sums
-    across SIMD lanes (xi is a sum over every frame, in no order the scalar kernels share: a matrix product
-    there)."""
+    factor A_ij), from alpha_t and w = O_t+1 beta_t+1 / c_t+1 while both are in cache. Three i and four j
+    at a time, so each value loaded serves three or four sums (rows i1, i2 past the last one repeat row i
+    and their sums are dropped); reassociation lets the compiler split the sums across SIMD lanes (xi is a
+    sum over every frame, in no order the scalar kernels share: a matrix product there)."""
     K = xi.shape[0]
-    for i in range(0, K, 2):
-        pair = i + 1 < K   # an odd last row is paired with itself, and its second sums dropped
-        i2 = i + 1 if pair else i
+    for i in range(0, K, 3):
+        i1 = i + 1 if i + 1 < K else i
+        i2 = i + 2 if i + 2 < K else i
         a = alpha[i * N + start:i * N + start + n]
+        a1 = alpha[i1 * N + start:i1 * N + start + n]
         a2 = alpha[i2 * N + start:i2 * N + start + n]
         j = 0
         while j + 4 <= K:
             b0, b1 = w[j * L:j * L + n], w[(j + 1) * L:(j + 1) * L + n]
             b2, b3 = w[(j + 2) * L:(j + 2) * L + n], w[(j + 3) * L:(j + 3) * L + n]
-            s0 = s1 = s2 = s3 = u0 = u1 = u2 = u3 = 0.0
+            s0 = s1 = s2 = s3 = u0 = u1 = u2 = u3 = v0 = v1 = v2 = v3 = 0.0
             for l in range(n):
-                x, y = a[l], a2[l]
-                s0 += x * b0[l]
-                s1 += x * b1[l]
-                s2 += x * b2[l]
-                s3 += x * b3[l]
-                u0 += y * b0[l]
-                u1 += y * b1[l]
-                u2 += y * b2[l]
-                u3 += y * b3[l]
+                x, y, z = a[l], a1[l], a2[l]
+                c0, c1, c2, c3 = b0[l], b1[l], b2[l], b3[l]
+                s0 += x * c0
+                s1 += x * c1
+                s2 += x * c2
+                s3 += x * c3
+                u0 += y * c0
+                u1 += y * c1
+                u2 += y * c2
+                u3 += y * c3
+                v0 += z * c0
+                v1 += z * c1
+                v2 += z * c2
+                v3 += z * c3
             xi[i, j] += s0
             xi[i, j + 1] += s1
             xi[i, j + 2] += s2
             xi[i, j + 3] += s3
-            if pair:
-                xi[i2, j] += u0
-                xi[i2, j + 1] += u1
-                xi[i2, j + 2] += u2
-                xi[i2, j + 3] += u3
+            if i1 != i:
+                xi[i1, j] += u0
+                xi[i1, j + 1] += u1
+                xi[i1, j + 2] += u2
+                xi[i1, j + 3] += u3
+            if i2 != i:
+                xi[i2, j] += v0
+                xi[i2, j + 1] += v1
+                xi[i2, j + 2] += v2
+                xi[i2, j + 3] += v3
             j += 4
         while j < K:
             b = w[j * L:j * L + n]
-            s0 = u0 = 0.0
+            s0 = u0 = v0 = 0.0
             for l in range(n):
                 s0 += a[l] * b[l]
-                u0 += a2[l] * b[l]
+                u0 += a1[l] * b[l]
+                v0 += a2[l] * b[l]
             xi[i, j] += s0
-            if pair:
-                xi[i2, j] += u0
+            if i1 != i:
+                xi[i1, j] += u0
+            if i2 != i:
+                xi[i2, j] += v0
             j += 1
 
 
