@@ -34,7 +34,7 @@ class ImportError_(RuntimeError):
 
 @dataclass
 class ImportResult:
-    stimulus_set: StimulusSet
+    stimulus_set: StimulusSet | None   # None: nothing was imported into a set this run would have made
     imported: list = field(default_factory=list)
     kept: list = field(default_factory=list)
     updated: list = field(default_factory=list)
@@ -44,13 +44,14 @@ class ImportResult:
 
 
 def open_import_set(name):
-    stim_set, _ = StimulusSet.objects.get_or_create(
+    """(the import set named ``name``, whether this call created it)."""
+    stim_set, created = StimulusSet.objects.get_or_create(
         name=name, defaults={"design": IMPORTED, "corpus_id": "", "corpus_synthetic": False, "seed": 0,
                              "config": {"source": IMPORTED, "ids": {}}})
     if stim_set.design != IMPORTED:
         raise ImportError_(f"stimulus set {name!r} was built by regenerate_stimuli (design {stim_set.design!r}); "
                            "import into another --set name")
-    return stim_set
+    return stim_set, created
 
 
 def is_intact(row):
@@ -68,7 +69,7 @@ def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, kee
         raise ImportError_(f"--set: {problem}")
     entries = read_manifest(manifest_path)
     with set_lock(set_name):
-        stim_set = open_import_set(set_name)
+        stim_set, created = open_import_set(set_name)
         result = ImportResult(stim_set)
         ids = reserve_ids(stim_set, [e.key for e in entries])
         remove_partials(ids.values())
@@ -112,7 +113,13 @@ def import_stimuli(manifest_path, set_name: str, *, transcode: bool = False, kee
         uneven = (Stimulus.objects.filter(stimulus_set=stim_set).values("item")
                   .annotate(sizes=Count("size", distinct=True)).filter(sizes__gt=1).values_list("item", flat=True))
         result.sizes = pad_items(stim_set, {e.item for e in result.imported} | set(uneven))
-        result.manifest = write_set_manifest(stim_set)
+        if created and not Stimulus.objects.filter(stimulus_set=stim_set).exists():
+            # Nothing could be imported into a set this run made: leave no empty set behind for a study
+            # form to offer (its reserved ids name no file; a rerun reserves them afresh).
+            stim_set.delete()
+            result.stimulus_set = None
+        else:
+            result.manifest = write_set_manifest(stim_set)
     logger.info("import into %s: %d imported, %d kept, %d failed", set_name, len(result.imported),
                 len(result.kept), len(result.failed))
     return result

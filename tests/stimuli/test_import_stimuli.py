@@ -279,6 +279,23 @@ def test_bad_files_are_named_with_their_reason_and_the_good_ones_imported(media_
     assert rows["A"].size == rows["D"].size
 
 
+def test_an_import_that_stores_nothing_leaves_no_empty_set_behind(media_root, tmp_path, capsys):
+    """A set the run would have made, into which no file could be imported, is not created: a study form
+    would offer an empty set. One that already holds stimuli is never removed."""
+    (tmp_path / "garbage.wav").write_bytes(b"RIFF" + os.urandom(2000))
+    write_csv(tmp_path / "m.csv", [("garbage.wav", "A", "s1", "")])
+    assert "line 2 (garbage.wav)" in errors_of(tmp_path / "m.csv")
+    assert "nothing imported, 1 failed; the set was not created" in capsys.readouterr().out
+    assert not StimulusSet.objects.filter(name="bad").exists()
+    assert not (media_root / "manifests" / "bad.json").exists()
+    good = make_audio(tmp_path / "good.wav", 0.5)
+    write_csv(tmp_path / "ok.csv", [(good.name, "A", "s1", "")])
+    call_command("import_stimuli", str(tmp_path / "ok.csv"), "--set", "bad")
+    assert StimulusSet.objects.get(name="bad").stimuli.count() == 1
+    errors_of(tmp_path / "m.csv")   # the same bad file again, into the set that now holds one
+    assert StimulusSet.objects.get(name="bad").stimuli.count() == 1
+
+
 def test_an_item_mixing_formats_is_refused_or_transcoded_to_one(media_root, tmp_path):
     a, b = make_audio(tmp_path / "a.ogg", 0.5), make_audio(tmp_path / "b.mp3", 0.5)
     write_csv(tmp_path / "m.csv", [(a.name, "A", "s1", ""), (b.name, "B", "s1", "")])

@@ -30,13 +30,17 @@ class Command(BaseCommand):
                                     progress=self.stdout.write if verbose else None)
         except (ManifestError, ImportError_, RegistrationError) as error:
             raise CommandError(str(error)) from None
-        total = result.stimulus_set.stimuli.count()
-        items = result.stimulus_set.stimuli.values("item").distinct().count()
-        self.stdout.write(
-            f"stimulus set {name}: {len(result.imported)} imported, {len(result.kept)} kept "
-            f"({len(result.updated)} with new attributes), {len(result.failed)} failed; {total} stimuli in "
-            f"{items} items; manifest {result.manifest}"
-        )
+        if result.stimulus_set is None:
+            self.stdout.write(f"stimulus set {name}: nothing imported, {len(result.failed)} failed; the set was "
+                              "not created")
+        else:
+            total = result.stimulus_set.stimuli.count()
+            items = result.stimulus_set.stimuli.values("item").distinct().count()
+            self.stdout.write(
+                f"stimulus set {name}: {len(result.imported)} imported, {len(result.kept)} kept "
+                f"({len(result.updated)} with new attributes), {len(result.failed)} failed; {total} stimuli in "
+                f"{items} items; manifest {result.manifest}"
+            )
         if result.failed:
             raise CommandError(f"{len(result.failed)} file(s) not imported (fix them and run again; the others "
                                "are kept):\n  " + "\n  ".join(result.failed))
