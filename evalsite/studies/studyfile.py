@@ -35,7 +35,7 @@ import yaml
 from stimuli.names import SLUG_CHARS, set_name_problem
 
 from .kinds import OptionError, get_kind, kind_names
-from .kinds.base import yaml_hint
+from .kinds.base import condition_list, name_list, yaml_hint
 
 TOP_KEYS = ("study", "title", "kind", "design", "texts", "recruitment")
 TEXT_KEYS = ("consent", "instructions")
@@ -239,6 +239,11 @@ def validate(data: dict, lines: dict[str, int], source: str = "study file") -> S
         node = _get(data, option.section)
         if isinstance(node, dict) and option.key in node:
             value = node[option.key]
+            if value == [] and option.check in (name_list, condition_list):
+                # stored, [] means every one; written in a file it reads as "none", which is no study
+                problem(f"{option.section}.{option.key}", f"an empty list selects no {option.key}: write 'all' "
+                                                          f"(or leave the key out) to use every one, or list them")
+                continue
         else:
             value = option.default
         try:

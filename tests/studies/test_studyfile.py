@@ -73,6 +73,11 @@ def test_minimal_file_fills_every_default_and_keeps_the_conditions_in_order():
      "this site has pages in en, de only"),
     (("kind: rating", "recruitment: {completion_url: 'https://x.example/" + "a" * 2001 + "'}\nkind: rating"),
      "recruitment.completion_url", 3, "at most 2000 characters"),
+    # stored, [] means every one; in a file it would read as "none" (it once silently meant all)
+    (("  stimulus_set: voices\n", "  stimulus_set: voices\n  items: []\n"), "design.items", 6,
+     "an empty list selects no items: write 'all'"),
+    (("  conditions:\n  - {name: tts_a, display: System A}\n  - name: natural\n    display: Natural speech\n"
+      "    role: reference\n", "  conditions: []\n"), "design.conditions", 6, "an empty list selects no conditions"),
 ])
 def test_errors_name_the_key_and_its_line(edit, key, line, message):
     found = problems(MINIMAL.replace(*edit))
