@@ -73,6 +73,12 @@ def test_minimal_file_fills_every_default_and_keeps_the_conditions_in_order():
      "this site has pages in en, de only"),
     (("kind: rating", "recruitment: {completion_url: 'https://x.example/" + "a" * 2001 + "'}\nkind: rating"),
      "recruitment.completion_url", 3, "at most 2000 characters"),
+    # YAML 1.1 reads 1e-1 (no dot, no exponent sign) as text: the message names the spelling it reads
+    (("{min: 1, max: 5, step: 1,", "{min: 1, max: 5, step: 1e-1,"), "design.rating.scale.step", 12,
+     "got '1e-1' (YAML reads 1e-1 as text: write 1.0e-1)"),
+    (("  rating:", "  sessions: 2e0\n  rating:"), "design.sessions", 11, "(YAML reads 2e0 as text: write 2)"),
+    (("  rating:", "  rating:\n    stimuli_per_rater: '12'"), "design.rating.stimuli_per_rater", 12,
+     "(it is in quotes, so YAML kept it as text)"),
     # stored, [] means every one; in a file it would read as "none" (it once silently meant all)
     (("  stimulus_set: voices\n", "  stimulus_set: voices\n  items: []\n"), "design.items", 6,
      "an empty list selects no items: write 'all'"),

@@ -69,11 +69,40 @@ MAX_COUNT = 100_000
 MINUTES_A_YEAR = 365 * 24 * 60
 
 
+def number_hint(value) -> str:
+    """What to say when YAML kept a number as text. YAML 1.1 (PyYAML) reads an exponent form as a number
+    only with a dot in the mantissa and a sign in the exponent: 1.0e-3 and 1.0e+5, not 1e-3 or 2.5e3."""
+    if not isinstance(value, str):
+        return ""
+    try:
+        finite = math.isfinite(float(value))
+    except ValueError:
+        return ""
+    if not finite:
+        return ""
+    mantissa, e, exponent = value.strip().replace("E", "e").partition("e")
+    if e:
+        if "." not in mantissa:
+            mantissa += ".0"
+        if exponent[:1] not in "+-":
+            exponent = "+" + exponent
+        return f" (YAML reads {value} as text: write {mantissa}e{exponent})"
+    return " (it is in quotes, so YAML kept it as text)"
+
+
+def whole_number_hint(value) -> str:
+    """number_hint for a whole number: 1e3 kept as text is written 1000."""
+    hint = number_hint(value)
+    if "write" in hint and float(value) == int(float(value)):
+        return f" (YAML reads {value} as text: write {int(float(value))})"
+    return hint
+
+
 def integer(low: int, high: int):
     """Bounded on both sides, always: an unbounded option reaches timedelta() or range() some day."""
     def check(key, value):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise OptionError(key, f"must be a whole number {low}..{high}, got {value!r}")
+            raise OptionError(key, f"must be a whole number {low}..{high}, got {value!r}{whole_number_hint(value)}")
         return value
     return check
 
@@ -81,7 +110,7 @@ def integer(low: int, high: int):
 def number(low: float | None = None, high: float | None = None):
     def check(key, value):
         if not is_number(value):
-            raise OptionError(key, f"must be a number, got {value!r}")
+            raise OptionError(key, f"must be a number, got {value!r}{number_hint(value)}")
         if (low is not None and value < low) or (high is not None and value > high):
             raise OptionError(key, f"must be in {low}..{high}, got {value!r}")
         try:
