@@ -171,13 +171,15 @@ def register_stimulus(stim_set, key: str, stimulus_id: str, source, *, condition
     return row
 
 
-def _pad_all(files: dict) -> dict:
-    """{file name: padded bytes}, all of one size: the smallest target every container can meet."""
+def _pad_all(files: dict, media_kind: str = "") -> dict:
+    """{file name: padded bytes}, all of one size: the smallest target every container can meet.
+    ``media_kind`` ("audio" or "video", the stimuli's) tells audio in MP4 or WebM from video."""
     containers = {container_of(name) for name in files}
     if len(containers) != 1:
         raise media.MediaError(f"one item mixes containers {sorted(containers)}; its files would differ in type")
     container = containers.pop()
-    audio_only = container in media.SIZE_REVEALING_AUDIO - {"mp4", "webm"}
+    audio_only = container in media.SIZE_REVEALING_AUDIO and (
+        media_kind == "audio" or container not in ("mp4", "webm"))
     if container == "mp4" and len(files) > 1:
         try:
             files = equalize(files)   # one sample table: the frames' encoded sizes no longer differ
@@ -231,7 +233,7 @@ def pad_item(stim_set, item: str) -> int | None:
     kinds = {row.media_kind for row in rows}
     if len(kinds) != 1:
         raise media.MediaError(f"item {item!r} mixes {sorted(kinds)} stimuli")
-    padded = _pad_all(files)
+    padded = _pad_all(files, kinds.pop())
     for row in rows:
         data = padded[row.file_name]
         checksum = hashlib.sha256(data).hexdigest()

@@ -35,6 +35,7 @@ def ffmpeg(*args):
 AUDIO_CODECS = {
     ".wav": ["-c:a", "pcm_s16le"], ".flac": ["-c:a", "flac"], ".mp3": ["-c:a", "libmp3lame"],
     ".ogg": ["-c:a", "libvorbis"], ".opus": ["-c:a", "libopus"], ".m4a": ["-c:a", "aac"],
+    ".webm": ["-c:a", "libopus"],
 }
 
 

@@ -130,7 +130,7 @@ def test_a_new_condition_of_an_item_repads_the_item(media_root, speech_set, tmp_
     assert s2 == {k: s.checksum for k, s in before.items() if s.item == "s2"}, "other items are left alone"
 
 
-@pytest.mark.parametrize("suffix", [".mp3", ".ogg", ".opus", ".flac", ".m4a"])
+@pytest.mark.parametrize("suffix", [".mp3", ".ogg", ".opus", ".flac", ".m4a", ".webm"])
 def test_each_audio_format_kept_imports_with_its_mime_type(media_root, tmp_path, client, suffix, caplog):
     files = [make_audio(tmp_path / f"{c}{suffix}", seconds, freq) for c, seconds, freq in
              (("a", 0.6, 300), ("b", 1.3, 500))]
@@ -140,7 +140,7 @@ def test_each_audio_format_kept_imports_with_its_mime_type(media_root, tmp_path,
     assert "encoded size can still be read from its first bytes" in caplog.text
     assert len({s.size for s in stimuli}) == 1
     expected = {".mp3": "audio/mpeg", ".ogg": "audio/ogg", ".opus": "audio/ogg", ".flac": "audio/flac",
-                ".m4a": "audio/mp4"}[suffix]
+                ".m4a": "audio/mp4", ".webm": "audio/webm"}[suffix]
     for s in stimuli:
         r = client.get(f"/m/{s.id}")
         assert r["Content-Type"] == expected and int(r["Content-Length"]) == s.size
@@ -148,7 +148,7 @@ def test_each_audio_format_kept_imports_with_its_mime_type(media_root, tmp_path,
 
 
 @pytest.mark.parametrize("suffix, codec", [(".mp3", "pcm_s16le"), (".opus", "pcm_s16le"), (".m4a", "pcm_s16le"),
-                                           (".flac", "pcm_s24le")])
+                                           (".webm", "pcm_s16le"), (".flac", "pcm_s24le")])
 def test_compressed_audio_is_stored_as_pcm_wav_whose_first_bytes_do_not_tell_the_conditions_apart(
         media_root, tmp_path, client, suffix, codec):
     """A compressed file padded to its item's size still states its encoded size in its first bytes (the
