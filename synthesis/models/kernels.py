@@ -212,33 +212,12 @@ def _shift_columns(x):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _mix(row, flat, start, N, n, coef):
-    """row[l] = sum_k coef[k] flat[k N + start + l] for l < n, added in the order k = 0, 1, ..., as the
-    scalar kernels add (so the sums are theirs, bit for bit). Four terms per pass over the row: one pass
-    per term spent most of the recursion's time loading and storing the row and starting short loops."""
-    K = len(coef)
-    row[:] = 0.0
-    k = 0
-    while k + 4 <= K:
-        c0, c1, c2, c3 = coef[k], coef[k + 1], coef[k + 2], coef[k + 3]
-        s0 = flat[k * N + start:k * N + start + n]
-        s1 = flat[(k + 1) * N + start:(k + 1) * N + start + n]
-        s2 = flat[(k + 2) * N + start:(k + 2) * N + start + n]
-        s3 = flat[(k + 3) * N + start:(k + 3) * N + start + n]
-        for l in range(n):
-            row[l] = row[l] + s0[l] * c0 + s1[l] * c1 + s2[l] * c2 + s3[l] * c3
-        k += 4
-    while k < K:
-        c, src = coef[k], flat[k * N + start:k * N + start + n]
-        for l in range(n):
-            row[l] += src[l] * c
-        k += 1
-
-
-@njit(cache=True, nogil=True, inline="always")
 def _mix3(r0, r1, r2, flat, start, N, n, e0, e1, e2):
-    """_mix for three rows at once, coefficients e0, e1 and e2: each source value loaded serves three sums
-    (loads, not arithmetic, bound the recursion). Each row adds its terms in _mix's order."""
+    """r0[l] = sum_k e0[k] flat[k N + start + l] for l < n, and r1, r2 likewise with e1, e2: three rows
+    at once, so each source value loaded serves three sums (loads, not arithmetic, bound the recursion;
+    one row at a time took 12% longer with 12 states). Each row adds its terms in the order k = 0, 1, ...,
+    as the scalar kernels add (so the sums are theirs, bit for bit), four terms per pass over the rows:
+    one pass per term spent most of the time loading and storing the rows and starting short loops."""
     K = len(e0)
     r0[:] = 0.0
     r1[:] = 0.0
@@ -269,21 +248,18 @@ def _mix3(r0, r1, r2, flat, start, N, n, e0, e1, e2):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _mix_rows(out, start_out, N_out, flat, start, N, n, coefs):
+def _mix_rows(out, start_out, N_out, flat, start, N, n, coefs, spare):
     """out[r N_out + start_out + l] = sum_k coefs[r, k] flat[k N + start + l] for every row r and l < n:
-    one step of the recursion. Three rows at a time (_mix3; about 12% faster than one at a time with 12
-    states), the rest one by one."""
+    one step of the recursion, three rows at a time (_mix3). One or two rows left over go through _mix3
+    too, its other rows written to ``spare`` (2 n values at least, apart from both arrays)."""
     K = coefs.shape[0]
     r = 0
-    while r + 3 <= K:
-        _mix3(out[r * N_out + start_out:r * N_out + start_out + n],
-              out[(r + 1) * N_out + start_out:(r + 1) * N_out + start_out + n],
-              out[(r + 2) * N_out + start_out:(r + 2) * N_out + start_out + n],
-              flat, start, N, n, coefs[r], coefs[r + 1], coefs[r + 2])
-        r += 3
     while r < K:
-        _mix(out[r * N_out + start_out:r * N_out + start_out + n], flat, start, N, n, coefs[r])
-        r += 1
+        r1, r2 = min(r + 1, K - 1), min(r + 2, K - 1)
+        a, b, c = r * N_out + start_out, r1 * N_out + start_out, r2 * N_out + start_out
+        _mix3(out[a:a + n], out[b:b + n] if r + 1 < K else spare[:n], out[c:c + n] if r + 2 < K else spare[n:2 * n],
+              flat, start, N, n, coefs[r], coefs[r1], coefs[r2])
+        r += 3
 
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
@@ -373,6 +349,7 @@ def _lanes_kernel(obs2, alpha2, active, offsets, startprob, transmat, want_stats
     new = np.empty(K * L)
     w = np.empty(K * L)   # O_t+1 beta_t+1 / c_t+1, lane by lane, made at step t + 1 for step t
     c = np.empty(L)
+    spare = np.empty(2 * L)   # _mix_rows's rows past the last state
     for t in range(T):
         n, o = active[t], offsets[t]
         # each lane is normalised to sum to one (as _normalise); the sums, the normalisers, are taken
@@ -386,7 +363,7 @@ def _lanes_kernel(obs2, alpha2, active, offsets, startprob, transmat, want_stats
                     row[l] = p0 * orow[l]
                     sums[l] += row[l]
         else:
-            _mix_rows(alpha, o, N, alpha, offsets[t - 1], N, n, transmat_t)
+            _mix_rows(alpha, o, N, alpha, offsets[t - 1], N, n, transmat_t, spare)
             for j in range(K):
                 row, orow = alpha[j * N + o:j * N + o + n], obs[j * N + o:j * N + o + n]
                 for l in range(n):
@@ -404,7 +381,7 @@ def _lanes_kernel(obs2, alpha2, active, offsets, startprob, transmat, want_stats
         n, o = active[t], offsets[t]
         n1 = active[t + 1] if t + 1 < T else 0
         if n1 > 0:
-            _mix_rows(new, 0, L, w, 0, L, n1, transmat)
+            _mix_rows(new, 0, L, w, 0, L, n1, transmat, spare)
             if want_stats:
                 _pair_sums(xi, alpha, o, N, w, L, n1)
         # the sequences that end at t start from beta = 1 and have no next frame
