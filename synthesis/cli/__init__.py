@@ -6,6 +6,7 @@ This package is the top of ``synthesis``: it may import every layer, and nothing
 """
 import argparse
 import importlib
+import sys
 
 GROUPS = [
     "synthesis.cli.corpus",
@@ -26,5 +27,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from synthesis.corpus.base import CorpusError
+
     args = build_parser().parse_args(argv)
-    return args.func(args) or 0
+    try:
+        return args.func(args) or 0
+    except CorpusError as error:
+        # A corpus the command cannot open (a malformed label file, no such folder) or use as asked (a
+        # speaker it lacks): the message names the file and line, or what the corpus has; a traceback would
+        # bury it. (`corpus check` reports such files itself.)
+        print(f"error: {error}", file=sys.stderr)
+        return 2

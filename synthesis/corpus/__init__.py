@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from .base import MARKERS, CorpusFormatError, CorpusWarning, Utterance
+from .base import MARKERS, CorpusError, CorpusFormatError, CorpusWarning, Utterance
 from .iemocap import IemocapCorpus
 
 METADATA_FILE = "metadata.json"
@@ -41,5 +41,5 @@ def open_corpus(root: "str | Path", **options: Any) -> IemocapCorpus:
     return IemocapCorpus(root, read_metadata(root), **options)
 
 
-__all__ = ["open_corpus", "read_metadata", "IemocapCorpus", "Utterance", "CorpusFormatError", "CorpusWarning",
+__all__ = ["open_corpus", "read_metadata", "IemocapCorpus", "Utterance", "CorpusError", "CorpusFormatError", "CorpusWarning",
            "MARKERS"]

@@ -47,7 +47,12 @@ class Utterance:
     vad: tuple = field(default=(), compare=False)
 
 
-class CorpusFormatError(ValueError):
+class CorpusError(ValueError):
+    """The corpus cannot serve what was asked of it (a speaker it lacks, or one without motion); the message
+    says which and what the corpus has. The command line prints it without a traceback."""
+
+
+class CorpusFormatError(CorpusError):
     """A corpus file that does not have the expected IEMOCAP format; the message names the file and line."""
 
 

@@ -225,7 +225,7 @@ class IemocapCorpus:
         motion = n_frames * step
         if abs(audio - motion) > self.length_tolerance_s:
             raise CorpusFormatError(
-                f"{utt.wav_path} lasts {audio:.3f} s but {self.motion_path(utt, 'MOCAP_rotated')} has {n_frames} "
+                f"{utt.wav_path}: lasts {audio:.3f} s, but {self.motion_path(utt, 'MOCAP_rotated')} has {n_frames} "
                 f"frames ({motion:.3f} s at {1 / step:.2f} fps); the tolerance is {self.length_tolerance_s} s")
 
     def source_files(self, utt, with_motion=True):

@@ -86,7 +86,8 @@ def read_head_file(path):
     if len(lines) > 1 and lines[0].split() != expected and lines[1].split() == expected:
         return _parse_rows(path, lines, 2, list(HEAD_FILE_COLUMNS), unterminated)
     _check_names(path, lines, list(HEAD_FILE_COLUMNS), "head column")
-    first_data = 2 if len(lines) > 1 and lines[1].strip() and not _is_numeric_row(lines[1]) else 1
+    # (a blank second line is that other header line, not a blank line inside the data)
+    first_data = 2 if len(lines) > 1 and not _is_numeric_row(lines[1]) else 1
     return _parse_rows(path, lines, first_data, list(HEAD_FILE_COLUMNS), unterminated)
 
 

@@ -109,9 +109,13 @@ def _states_text(p):
 def fig6(run: "Run", speaker: str = DEFAULT_SPEAKER, grid: dict | None = None, models: tuple = SWEEP_MODELS,
          quick: bool = False) -> list[Path]:
     """Run the sweep and write fig6.{csv,json,md,png} to ``run.out_dir``; return the paths."""
+    from synthesis.corpus import CorpusError
+
     corpus, _ = run.open()
     if speaker not in corpus.speakers():
-        raise ValueError(f"{run.corpus_root}: no speaker {speaker} (it has {', '.join(corpus.speakers())})")
+        raise CorpusError(f"{run.corpus_root}: no speaker {speaker} (it has {', '.join(corpus.speakers())})")
+    if not corpus.utterances(speaker):
+        raise CorpusError(f"{run.corpus_root}: speaker {speaker} has no utterances with motion")
     grid = {**(QUICK_GRID if quick else FULL_GRID), **(grid or {})}
     configs = _configs(run, corpus, speaker, grid, models)
     flat = [c for group in configs.values() for c in group]

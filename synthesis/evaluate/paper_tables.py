@@ -7,6 +7,7 @@ Table II: the learning and inference times of Table I's tasks, as measured when 
 """
 import os
 import platform
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,15 +35,28 @@ class Run:
     feature_cache: Path | None = None
 
     def open(self):
-        from synthesis.corpus import open_corpus
+        """(corpus, speakers): ``speakers`` as given, or by default every speaker with utterances with motion
+        (a partial copy may hold speakers who never wore the markers; each one left out is warned of)."""
+        from synthesis.corpus import CorpusError, CorpusWarning, open_corpus
 
         corpus = open_corpus(self.corpus_root)
-        speakers = list(self.speakers or corpus.speakers())
-        unknown = sorted(set(speakers) - set(corpus.speakers()))
+        unknown = sorted(set(self.speakers or ()) - set(corpus.speakers()))
         if unknown:
-            raise ValueError(f"{self.corpus_root}: no speaker {', '.join(unknown)} in the corpus "
-                             f"(it has {', '.join(corpus.speakers())})")
-        return corpus, speakers
+            raise CorpusError(f"{self.corpus_root}: no speaker {', '.join(unknown)} in the corpus "
+                              f"(it has {', '.join(corpus.speakers())})")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CorpusWarning)   # (missing files are warned of when read)
+            with_motion = [s for s in corpus.speakers() if corpus.utterances(s)]
+        without = [s for s in (self.speakers or corpus.speakers()) if s not in with_motion]
+        if self.speakers and without:
+            raise CorpusError(f"{self.corpus_root}: speaker {', '.join(without)} has no utterances with motion "
+                              f"(speakers with motion: {', '.join(with_motion) or 'none'})")
+        if not with_motion:
+            raise CorpusError(f"{self.corpus_root}: no speaker has utterances with motion")
+        if without:
+            warnings.warn(f"{self.corpus_root}: speaker(s) {', '.join(without)} left out: no utterances with "
+                          "motion in this copy", CorpusWarning, stacklevel=2)
+        return corpus, list(self.speakers or with_motion)
 
     def config(self, corpus, model, train_speaker, test_speakers, **extra):
         return make_config(corpus, model, train_speaker, test_speakers, self.seed, smooth=self.smooth,

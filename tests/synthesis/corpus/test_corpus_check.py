@@ -1,7 +1,11 @@
 """`python -m synthesis corpus check`: counts, every problem with file/line and what is skipped, exit status."""
+import os
 import re
 import subprocess
 import sys
+from pathlib import Path
+
+import pytest
 
 from synthesis.__main__ import main
 from synthesis.corpus.base import MARKERS
@@ -118,3 +122,34 @@ def test_two_processes_give_the_same_report(release_root, capsys):
                           "--jobs", "2"], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert run.stdout == single
+
+
+@pytest.mark.parametrize("command", [["features", "build", "--jobs", "1"], ["evaluate", "table1", "--out", "results"],
+                                     ["features", "summary"]])
+def test_commands_on_a_corpus_they_cannot_open_name_the_file_and_line_without_a_traceback(release_copy, tmp_path,
+                                                                                         command):
+    emo = release_copy / "Session1" / "dialog" / "EmoEvaluation" / "Ses01F_impro01.txt"
+    lines = emo.read_text().split("\n")
+    turn = next(i for i, line in enumerate(lines) if line.startswith("["))
+    lines[turn] = lines[turn].replace("\t", " ")
+    emo.write_text("\n".join(lines))
+    env = {**os.environ, "VPL_VAR": str(tmp_path / "var"), "PYTHONPATH": str(Path(__file__).resolve().parents[3])}
+    for corpus in (release_copy, tmp_path / "no-such-folder"):
+        run = subprocess.run([sys.executable, "-m", "synthesis", *command[:2], "--corpus", str(corpus), *command[2:]],
+                             capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+        assert run.returncode == 2 and "Traceback" not in run.stderr, run.stderr
+        expected = f"{emo}:{turn + 1}: not a turn line" if corpus == release_copy else "corpus folder does not exist"
+        assert run.stderr.startswith("error: ") and expected in run.stderr
+
+
+def test_audio_and_motion_of_different_lengths_are_listed_under_the_wav(release_copy, capsys):
+    import wave
+
+    wav = release_copy / "Session1" / "sentences" / "wav" / "Ses01F_impro01" / "Ses01F_impro01_F000.wav"
+    with wave.open(str(wav), "rb") as f:
+        params, frames = f.getparams(), f.readframes(f.getnframes())
+    with wave.open(str(wav), "wb") as f:
+        f.setparams(params)
+        f.writeframes(frames[: len(frames) - 2 * 16000 * 3 // 10])   # 0.3 s short
+    _, out, _ = run_check(release_copy, capsys)
+    assert re.search(re.escape(f"  error: {wav}: lasts ") + r"[\d.]+ s, but .*Ses01F_impro01_F000\.txt has \d+ frames", out)

@@ -94,7 +94,7 @@ def test_wrong_frame_rate_is_an_error(mini_copy):
 def test_audio_and_motion_of_different_lengths_is_an_error(mini_copy):
     corpus = open_corpus(mini_copy)
     wav = sentence_file(mini_copy, "wav", suffix=".wav")
-    with pytest.raises(CorpusFormatError, match=re.escape(f"{wav} lasts 0.025 s but ") + ".*has 40 frames"):
+    with pytest.raises(CorpusFormatError, match=re.escape(f"{wav}: lasts 0.025 s, but ") + ".*has 40 frames"):
         corpus.check_alignment(UTT, 40)
 
 

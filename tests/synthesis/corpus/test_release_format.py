@@ -265,3 +265,13 @@ def test_head_column_names_may_be_on_the_second_header_line(release_copy):
     edit_line(path, 1, lambda line: "Frame# Time pitch roll yawn tra_x tra_y tra_z")
     with pytest.raises(CorpusFormatError, match=re.escape(f"{path}:1: header should start with 'Frame# Time'")):
         opened(release_copy).head(F000)
+
+
+@pytest.mark.parametrize("second", ["", "\t", "   "])
+def test_a_blank_second_header_line_of_a_head_file_is_that_header_line(release_copy, second):
+    """The line after the column names is not checked (descriptions of the release differ on what it holds):
+    blank, it is still a header line, not a blank line inside the data."""
+    path = head_file(release_copy)
+    before = opened(release_copy).head(F000)
+    edit_line(path, 1, lambda line: second)
+    np.testing.assert_array_equal(opened(release_copy).head(F000), before)

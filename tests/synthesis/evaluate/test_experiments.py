@@ -146,3 +146,26 @@ def test_parse_states_and_bad_input(tiny_corpus, feature_cache, tmp_path):
     run = make_run(tiny_corpus, feature_cache, tmp_path, speakers=("Ses09F",))
     with pytest.raises(ValueError, match="no speaker Ses09F"):
         table1(run)
+
+
+def test_a_speaker_without_motion_is_left_out_by_default_and_refused_by_name(tiny_corpus, feature_cache, tmp_path):
+    """A partial copy may hold a speaker who never wore the markers: the tables leave them out (warned),
+    and naming them is an error that says which speakers have motion, not EM's 'no training sequences'."""
+    import shutil
+
+    from synthesis.corpus import CorpusError, CorpusWarning
+
+    copy = tmp_path / "corpus"
+    shutil.copytree(tiny_corpus, copy)
+    speakers = open_corpus(copy).speakers()
+    gone = speakers[1]
+    for path in copy.glob(f"Session*/sentences/MOCAP_rotated/*/{gone}_*"):   # the turns of the dialogs gone wore
+        path.unlink()
+    with pytest.warns(CorpusWarning, match="skipped 12 utterance"):
+        assert not open_corpus(copy).utterances(gone) and open_corpus(copy).utterances(speakers[0])
+    with pytest.warns(CorpusWarning, match=f"speaker\\(s\\) {gone} left out: no utterances with motion"):
+        _, chosen = make_run(copy, feature_cache, tmp_path).open()
+    assert chosen == [speakers[0]]
+    with pytest.raises(CorpusError, match=f"speaker {gone} has no utterances with motion \\(speakers with motion: "
+                                          f"{speakers[0]}\\)"):
+        make_run(copy, feature_cache, tmp_path, speakers=(gone,)).open()

@@ -72,5 +72,5 @@ def test_audio_shorter_than_the_motion_is_an_error(corpus_copy):
     with wave.open(str(utt.wav_path), "wb") as wav:
         wav.setparams(params)
         wav.writeframes(frames[: len(frames) // 2])
-    with pytest.raises(CorpusFormatError, match=f"{utt.id}.wav lasts .* but .*{utt.id}.txt has"):
+    with pytest.raises(CorpusFormatError, match=f"{utt.id}.wav: lasts .* but .*{utt.id}.txt has"):
         extract_streams(corpus, utt)
