@@ -214,8 +214,9 @@ class IemocapCorpus:
         """Length of the utterance's wav in seconds."""
         return self.audio_info(utt).duration
 
-    def check_alignment(self, utt, n_frames, step=None):
-        """Raise unless the audio lasts as long as ``n_frames`` motion frames, within ``length_tolerance_s``.
+    def check_alignment(self, utt, n_frames, step=None, times=None):
+        """Raise unless the audio lasts as long as ``n_frames`` motion frames, within ``length_tolerance_s``,
+        and the first ``n_frames`` of ``times`` (the motion file's Time column, if given) lie within the audio.
 
         ``step`` is the motion file's frame step in seconds (the release's is 0.0083418 s); default 1/120.
         """
@@ -223,10 +224,20 @@ class IemocapCorpus:
         audio = self.audio_duration(utt)
         step = step or 1 / MOCAP_FPS
         motion = n_frames * step
+        rotated = self.motion_path(utt, "MOCAP_rotated")
         if abs(audio - motion) > self.length_tolerance_s:
             raise CorpusFormatError(
-                f"{utt.wav_path}: lasts {audio:.3f} s, but {self.motion_path(utt, 'MOCAP_rotated')} has {n_frames} "
+                f"{utt.wav_path}: lasts {audio:.3f} s, but {rotated} has {n_frames} "
                 f"frames ({motion:.3f} s at {1 / step:.2f} fps); the tolerance is {self.length_tolerance_s} s")
+        if times is not None and n_frames:
+            first, last = float(times[0]), float(times[n_frames - 1])
+            if first < -self.length_tolerance_s or last > audio + self.length_tolerance_s:
+                # Speech contours are sampled at these times: outside the wav they would be its edge values
+                # repeated (a dialog's clock, say, instead of the utterance's), with no error of their own.
+                raise CorpusFormatError(
+                    f"{rotated}: its Time column runs from {first:.3f} to {last:.3f} s, but {utt.wav_path} lasts "
+                    f"{audio:.3f} s; Time counts seconds from the utterance's start (the tolerance is "
+                    f"{self.length_tolerance_s} s)")
 
     def source_files(self, utt, with_motion=True):
         """The files an utterance's features are computed from (for cache keys): the required ones and

@@ -134,7 +134,7 @@ def _check(corpus, utt, result):
         lengths[head_path] = len(angles)
     n = common_length(utt.id, lengths)
     step = float(np.median(np.diff(times[:n]))) if n > 1 else None
-    corpus.check_alignment(utt, n, step)
+    corpus.check_alignment(utt, n, step, times)
     filled = fill_gaps(rotated[:n])
     require_markers(filled, BROW_MARKERS, rotated_path, "eyebrow stream")
     if corpus.has_raw_face_markers(utt):

@@ -112,7 +112,7 @@ def extract_streams(corpus: IemocapCorpus, utt: "Utterance | str", pitch_ranges:
     T = common_length(utt.id, {rotated_path: len(rotated), head_path: len(head)})
     times, rotated, head = times[:T], rotated[:T], head[:T]
     step = float(np.median(np.diff(times))) if T > 1 else None
-    corpus.check_alignment(utt, T, step)
+    corpus.check_alignment(utt, T, step, times)
     rotated = fill_gaps(rotated)
     require_markers(rotated, eyebrow_markers, rotated_path, "eyebrow stream")
     faps, mask = markers_to_faps(rotated, frame, head)

@@ -119,3 +119,22 @@ def test_step_of_the_release_is_used_for_the_alignment_check(release_root):
     corpus.check_alignment(F000, 233, STEP)
     with pytest.raises(CorpusFormatError, match=r"has 120 frames \(1\.001 s at 119\.88 fps\)"):
         corpus.check_alignment(F000, 120, STEP)
+
+
+def test_motion_times_outside_the_wav_are_an_error_not_edge_values_repeated(release_copy):
+    """Time counts from the utterance's start. Written on the dialog's clock (the turn starts 2.0 s in),
+    every speech contour would be sampled past the wav's end: its last values repeated, with no error."""
+    corpus = opened(release_copy)
+    times, _ = corpus.markers(F000)
+    corpus.check_alignment(F000, len(times), STEP, times)
+    path = corpus.motion_path(corpus.utterance(F000), "MOCAP_rotated")
+    lines = path.read_text().split("\n")
+    for i in range(2, len(lines)):
+        tokens = lines[i].split(" ")
+        if len(tokens) > 2:
+            tokens[1] = f"{float(tokens[1]) + 2.0:.5f}"
+            lines[i] = " ".join(tokens)
+    path.write_text("\n".join(lines))
+    with pytest.raises(CorpusFormatError, match=re.escape(f"{path}: its Time column runs from 2.") +
+                       r"\d+ to 3\.\d+ s, but .*F000\.wav lasts 1\.\d+ s; Time counts seconds from the utterance's start"):
+        extract_streams(opened(release_copy), F000)
