@@ -53,7 +53,9 @@ DIALOG_RE = re.compile(r"^Ses\d{2}[FM]_(?:impro\d{2}[a-z]?|script\d{2}_\d[a-z]?)
 EMO_LINE_RE = re.compile(
     r"^\[(?P<start>\d+(?:\.\d+)?) - (?P<end>\d+(?:\.\d+)?)\]\t(?P<utt>\S+)\t(?P<emo>\S+)\t"
     r"\[(?P<v>-?\d+(?:\.\d+)?), (?P<a>-?\d+(?:\.\d+)?), (?P<d>-?\d+(?:\.\d+)?)\]\s*$")
-TRANSCRIPT_RE = re.compile(r"^(?P<utt>\S+) \[(?P<start>\d+(?:\.\d+)?)-(?P<end>\d+(?:\.\d+)?)\]: ?(?P<text>.*)$")
+# Spaces around the dash and a missing colon are written in some copies' lines (public parsers allow them)
+TRANSCRIPT_RE = re.compile(
+    r"^(?P<utt>\S+)\s+\[\s*(?P<start>\d+(?:\.\d+)?)\s*-\s*(?P<end>\d+(?:\.\d+)?)\s*\]\s*:?\s?(?P<text>.*)$")
 UNTIMED_TRANSCRIPT_RE = re.compile(r"^(?P<utt>Ses\w+?)\s*:\s?(?P<text>.*)$")
 
 
@@ -373,13 +375,22 @@ def _read_transcripts(path, problems):
     """``{utterance id: text}``. Lines of other forms (speaker-only lines, ``..._MXX0`` noise turns) are not
     utterances. A line naming an utterance without the ``[start-end]`` timestamp keeps its text and is
     recorded in ``problems`` (the turn's times come from EmoEvaluation); any other form naming an
-    utterance is an error."""
+    utterance is recorded in ``problems`` too and leaves that text empty: no feature or stimulus reads the
+    transcriptions, so a line there never makes the corpus unusable. Text that is not UTF-8 is read as
+    Windows-1252 (what such a file's editor most likely wrote), recorded in ``problems``."""
     if not path.exists():
         return {}
     if not path.is_file():
         raise CorpusFormatError(f"{path}: not a file (a dialog's transcription is a text file)")
     texts = {}
-    for lineno, line in enumerate(path.read_text(encoding="utf-8-sig", errors="replace").splitlines(), 1):
+    raw = path.read_bytes()
+    try:
+        content = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        content = raw.decode("cp1252", errors="replace")
+        problems.append(Problem("warning", str(path), raw[:error.start].count(b"\n") + 1,
+                                "not UTF-8; read as Windows-1252 (check its non-ASCII text)"))
+    for lineno, line in enumerate(content.splitlines(), 1):
         match = TRANSCRIPT_RE.match(line)
         if match and UTTERANCE_RE.match(match["utt"]):
             texts[match["utt"]] = match["text"].strip()
@@ -394,8 +405,10 @@ def _read_transcripts(path, problems):
             continue
         first = re.split(r"[\s:\[]", line, maxsplit=1)[0]
         if UTTERANCE_RE.match(first):
-            raise CorpusFormatError(
-                f"{path}:{lineno}: expected 'utterance [start-end]: text' (format checked strictly), found {line[:80]!r}")
+            problems.append(Problem(
+                "warning", str(path), lineno,
+                f"expected 'utterance [start-end]: text', found {line[:80]!r}; the transcription of {first} is "
+                "left empty"))
     return texts
 
 

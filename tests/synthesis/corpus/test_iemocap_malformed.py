@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from synthesis.corpus import CorpusFormatError, open_corpus
-from synthesis.corpus.iemocap import MissingFileWarning
+from synthesis.corpus.iemocap import IndexWarning, MissingFileWarning
 from synthesis.corpus.mocap_format import TruncatedRowWarning
 
 from .conftest import DIALOG, UTT, sentence_file
@@ -170,11 +170,43 @@ def test_a_folder_where_a_dialog_file_belongs_is_an_error(mini_copy, folder):
         open_corpus(mini_copy)
 
 
-def test_malformed_transcription_line_is_an_error(mini_copy):
-    path = mini_copy / "Session1" / "dialog" / "transcriptions" / f"{DIALOG}.txt"
-    rewrite(path, lambda ls: [ls[0].replace("]: ", "] ")] + ls[1:])
-    with pytest.raises(CorpusFormatError, match=re.escape(f"{path}:1: expected 'utterance [start-end]: text'")):
-        open_corpus(mini_copy)
+def transcription(root):
+    return root / "Session1" / "dialog" / "transcriptions" / f"{DIALOG}.txt"
+
+
+@pytest.mark.parametrize("edit", [lambda line: line.replace("]: ", "] "), lambda line: line.replace("-", " - ", 1)])
+def test_transcription_lines_written_loosely_keep_their_text(mini_copy, edit):
+    """A missing colon or spaces around the dash (public parsers allow both) read as the release's form."""
+    path = transcription(mini_copy)
+    before = open_corpus(mini_copy).utterance(UTT).transcript
+    rewrite(path, lambda ls: [edit(ls[0])] + ls[1:])
+    corpus = open_corpus(mini_copy)
+    assert corpus.utterance(UTT).transcript == before == "Excuse me." and corpus.problems == []
+
+
+def test_a_transcription_line_not_understood_is_a_counted_warning_not_an_unusable_corpus(mini_copy):
+    """No feature or stimulus reads the transcriptions: a line naming an utterance in another form leaves
+    that text empty and is reported with file and line."""
+    path = transcription(mini_copy)
+    rewrite(path, lambda ls: [ls[0].replace("[", "(").replace("]", ")")] + ls[1:])
+    with pytest.warns(IndexWarning):
+        corpus = open_corpus(mini_copy)
+    assert corpus.utterance(UTT).transcript == ""
+    assert [(p.path, p.line) for p in corpus.problems] == [(str(path), 1)]
+    assert f"{UTT} is left empty" in corpus.problems[0].message and "expected 'utterance [start-end]: text'" in \
+        corpus.problems[0].message
+
+
+def test_a_transcription_that_is_not_utf8_is_read_as_windows_1252_and_reported(mini_copy):
+    path = transcription(mini_copy)
+    lines = path.read_text().split("\n")
+    lines[0] = lines[0].replace("Excuse me.", "Excuse me, caf\u00e9 \u2019")
+    path.write_bytes("\n".join(lines).encode("cp1252"))
+    with pytest.warns(IndexWarning):
+        corpus = open_corpus(mini_copy)
+    assert corpus.utterance(UTT).transcript == "Excuse me, caf\u00e9 \u2019"
+    assert [(p.line, p.message) for p in corpus.problems] == [(1, "not UTF-8; read as Windows-1252 (check its "
+                                                                   "non-ASCII text)")]
 
 
 def test_root_without_sessions_is_an_error(tmp_path):
