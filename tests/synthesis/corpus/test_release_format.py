@@ -200,11 +200,14 @@ def test_transcription_line_without_timestamp_is_counted_with_file_and_line(rele
     assert corpus.utterance(F000).transcript == "Excuse me."
 
 
-def test_transcription_line_naming_an_utterance_in_another_form_is_an_error(release_copy):
+def test_transcription_line_naming_an_utterance_in_another_form_is_reported_and_its_text_left_empty(release_copy):
     path = release_copy / "Session1" / "dialog" / "transcriptions" / "Ses01F_impro01.txt"
     edit_line(path, 0, lambda line: "Ses01F_impro01_F000 (6.29 to 8.23) Excuse me.")
-    with pytest.raises(CorpusFormatError, match=re.escape(f"{path}:1: expected 'utterance [start-end]: text'")):
-        opened(release_copy)
+    corpus = opened(release_copy)
+    assert corpus.utterance(F000).transcript == ""
+    assert [str(p) for p in corpus.problems if p.path == str(path)] == [
+        f"warning: {path}:1: expected 'utterance [start-end]: text', found 'Ses01F_impro01_F000 (6.29 to 8.23) Excuse me.'; "
+        "the transcription of Ses01F_impro01_F000 is left empty"]
 
 
 def test_empty_wav_says_it_is_empty(release_root):
