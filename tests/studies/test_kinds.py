@@ -146,6 +146,20 @@ def test_scale_sets_the_instructed_targets_and_the_answer_range():
         kind.full_config({"scale": {"min": 5, "max": 5}})
 
 
+def test_a_score_of_minus_zero_is_stored_as_zero():
+    """JSON allows -0.0; on a scale the sign means nothing, and it would show in replies and exports."""
+    import math
+
+    rating = kinds.get_kind("rating")
+    full = rating.full_config({"scale": {"min": -1, "max": 1, "step": 0.5}})
+    for value in (-0.0, 0.0, 0):
+        score = rating.clean_answer(None, {"score": value}, full)["score"]
+        assert score == 0.0 and math.copysign(1.0, score) == 1.0
+    cmos = kinds.get_kind("cmos")
+    answer = cmos.clean_answer(None, {"score": -0.0}, cmos.full_config({}))
+    assert math.copysign(1.0, answer["score"]) == 1.0
+
+
 def test_fixed_balance_puts_the_first_condition_left_and_fixed_order_keeps_item_order():
     by_id = {s["id"]: s for s in PAPER}
     trials = analysed(kinds.build_trials("preference", PAPER, {"balance": "fixed", "order": "fixed", **NO_CHECKS}, 1, 3))

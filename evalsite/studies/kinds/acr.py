@@ -3,7 +3,7 @@
 Excellent 5, Good 4, Fair 3, Poor 2, Bad 1 (P.808 Table 1 / P.910 ACR). The trial lists are the rating
 kind's (same seeded draw, practice, checks); only the answer is a category instead of a slider position.
 """
-from .base import MAX_COUNT, Option, OptionError, integer, number
+from .base import MAX_COUNT, Option, OptionError, integer, number, score_value
 from ._labels import text_list, text_or_map
 from .rating import RatingKind, stimulus_item
 
@@ -36,7 +36,7 @@ class AcrKind(RatingKind):
         score = payload.get("score")
         if isinstance(score, bool) or score not in ACR_VALUES:
             raise ValueError("score: must be one of the categories 1, 2, 3, 4, 5")
-        return {"score": float(score)}
+        return {"score": score_value(score)}
 
     def attention_verdict(self, trial, fields, first, config):
         if trial.attention_check == "instructed":

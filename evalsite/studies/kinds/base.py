@@ -52,6 +52,12 @@ def on_step(value: float, low: float, step: float) -> bool:
     return abs(positions - round(positions)) <= 1e-6
 
 
+def score_value(value) -> float:
+    """A checked score as stored: a float, 0.0 for JSON's -0 and -0.0 (the sign means nothing on a scale and
+    would show in replies and exports)."""
+    return float(value) + 0.0
+
+
 def is_number(value) -> bool:
     """A JSON number (not true/false) that is finite. Integers are finite whatever their size: they are
     never converted to float here, so a 400-digit integer is a number to compare, not an OverflowError."""

@@ -6,7 +6,7 @@ much better the RIGHT stimulus (B) is than the LEFT one (A), so a positive score
 side (left/right/none) is derived from its sign, so preference analyses read a CMOS study too. Pairs,
 items, left/right balancing and checks are the preference kind's.
 """
-from .base import Option, number
+from .base import Option, number, score_value
 from ._labels import text_list, text_or_map
 from .preference import LEFT, NONE, RIGHT, PreferenceKind, pair_design_options
 
@@ -34,7 +34,7 @@ class CmosKind(PreferenceKind):
         score = payload.get("score")
         if isinstance(score, bool) or score not in CCR_VALUES:
             raise ValueError("score: must be a whole number from -3 to 3 (how much better B is than A)")
-        return {"score": float(score), "side": side_of(score)}
+        return {"score": score_value(score), "side": side_of(score)}
 
     def attention_verdict(self, trial, fields, first, config):
         if trial.attention_check == "instructed":

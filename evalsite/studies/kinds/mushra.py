@@ -18,6 +18,7 @@ the thresholds are options (``screening``). ``low_anchor`` names the low-range a
 """
 from .base import (
     COMMON_OPTIONS, MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, number, on_step, one_of,
+    score_value,
 )
 from ._labels import text_list, text_or_map
 from .rating import stimulus_item
@@ -169,7 +170,7 @@ class MushraKind(StudyKind):
                 raise ValueError(f"scores[{i}].score: must be a whole number from 0 to 100 (the slider's steps)")
             if entry.get("played") is not True:
                 raise ValueError(f"scores[{i}].played: every stimulus must be played before the page is submitted")
-            out.append({"stimulus": stimulus, "score": float(score), "played": True})
+            out.append({"stimulus": stimulus, "score": score_value(score), "played": True})
         return {"scores": out}
 
     def trial_context(self, trial, config, urls):

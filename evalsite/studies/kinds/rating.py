@@ -1,6 +1,7 @@
 """Rating: one stimulus per page, one slider (the paper's naturalness study, Sec. VI-C, Fig. 7a)."""
 
-from .base import MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, localized_text, number, on_step
+from .base import (MAX_COUNT, Option, OptionError, StudyKind, TrialSpec, integer, is_number, localized_text, number,
+                   on_step, score_value)
 
 SCALE_KEYS = ("min", "max", "step", "labels", "ticks")
 # A slider's ends and resolution: wide enough for any published scale (MUSHRA's 0-100, a 0.01 step on
@@ -99,7 +100,7 @@ class RatingKind(StudyKind):
         step = config["scale"]["step"]
         if not on_step(score, low, step):   # the slider gives no other value: a script's, refused, not rounded
             raise ValueError(f"score: must be {low:g} plus a whole number of steps of {step:g}, got {score!r}")
-        return {"score": float(score)}
+        return {"score": score_value(score)}
 
     def attention_verdict(self, trial, fields, first, config):
         span = config["scale"]["max"] - config["scale"]["min"]
