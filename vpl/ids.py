@@ -13,8 +13,13 @@ OPAQUE_ID_RE = re.compile(OPAQUE_ID_PATTERN)
 
 
 def opaque_id(nbytes: int = 16) -> str:
-    """An unguessable URL-safe id (128 bits by default, 22 characters) that reveals nothing about what it names."""
-    return secrets.token_urlsafe(nbytes)
+    """An unguessable URL-safe id (128 bits by default, 22 characters) that reveals nothing about what it names.
+    Never starting with '-': a spreadsheet reads such a cell of an export as a formula (#NAME?), and a command
+    line as an option (1 in 64 ids did; the first character is then one of 63, the rest as before)."""
+    while True:
+        token = secrets.token_urlsafe(nbytes)
+        if not token.startswith("-"):
+            return token
 
 
 def is_opaque_id(value: str) -> bool:

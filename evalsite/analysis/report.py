@@ -94,6 +94,11 @@ def analyze_ratings(ratings, conditions=None, seed=0, n_boot=2000):
             conditions.levels(ratings.loc[mismatched, "condition"])[0]
         steps["mismatch"] = lambda: rt.matched_vs_mismatched(ratings, condition=target)
     _run(steps, out, len(data))
+    absent = [c for c in names if c not in set(data["condition"])]
+    if absent:
+        # A condition of the study with no rating would otherwise just be missing from every table.
+        out.setdefault("not_computed", {})["conditions_without_ratings"] = {
+            "reason": f"no ratings of {', '.join(absent)}: left out of every analysis above", "n_rows": 0}
     return out
 
 
@@ -630,7 +635,9 @@ def build_report(ratings_df=None, preferences_df=None, out_dir="report", label="
     named = tables(results)
     with zipfile.ZipFile(out / "tables.zip", "w", zipfile.ZIP_DEFLATED) as archive:
         for name, df in named.items():
-            df.to_csv(out / "tables" / f"{name}.csv", index=False)
+            # a table leaves the report on its own: each says whether its numbers are synthetic
+            df.assign(synthetic_data=bool(results["meta"]["synthetic"])).to_csv(out / "tables" / f"{name}.csv",
+                                                                                index=False)
             archive.write(out / "tables" / f"{name}.csv", f"tables/{name}.csv")
     context = report_context(results, svgs)
     progress(0.8, "HTML and PDF")

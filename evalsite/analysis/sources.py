@@ -1,14 +1,11 @@
 """Tidy tables from studies in the database (evalsite.studies.export), with what labels them and the design
 analysis needs (the study's condition list, pairs, kind, design hash, scale)."""
-import re
-
 import pandas as pd
 
-from evalsite.studies.export import questionnaire_frame, study_design, study_frame
+from evalsite.studies.export import SIMULATED_RATER, questionnaire_frame, study_design, study_frame
 
 from .mushra import MushraScreening
 
-SIMULATED_RATER = re.compile(r"(^|:)sim-")
 # Which analysis table each study kind's export feeds.
 TABLE_OF_KIND = {"rating": "ratings", "acr": "ratings", "preference": "preferences", "mushra": "mushra",
                  "cmos": "cmos"}

@@ -4,6 +4,9 @@ Each kind names its columns (``StudyKind.export_columns``) and fills its part of
 every row has (rater, session, checks, seed, design hash, kind) are filled here. Analysis gets these
 frames plus ``study_conditions`` and ``study_design`` (the study's condition list, kind and hash).
 """
+import math
+import re
+
 import pandas as pd
 
 from .assignment import study_conditions, study_config
@@ -12,8 +15,13 @@ from .models import Response
 from .studyfile import study_design_hash
 
 PLAYBACK_COLUMNS = ["plays", "stalls", "playback_errors", "visibility_changes"]
-RATING_COLUMNS = get_kind("rating").export_columns
-PREFERENCE_COLUMNS = get_kind("preference").export_columns
+# Every row says whether its numbers are synthetic: the stimuli come from a synthetic corpus, or the rater
+# was simulated (the external ids simulate.py gives, "sim-<seed>-<i>", after any platform prefix).
+SOURCE_COLUMNS = ["synthetic_corpus", "simulated_rater"]
+SIMULATED_RATER = re.compile(r"(^|:)sim-")
+# The columns of a study's frame (study_frame), by kind
+RATING_COLUMNS = get_kind("rating").export_columns + SOURCE_COLUMNS
+PREFERENCE_COLUMNS = get_kind("preference").export_columns + SOURCE_COLUMNS
 
 
 def rater_label(rater):
@@ -55,6 +63,8 @@ def _common(study, response):
         "attention_check": trial.attention_check, "attention_passed": response.attention_passed,
         "too_fast": response.too_fast,
         "seed": rater.seed, "design_hash": rater.design_hash, "kind": study.kind,
+        "synthetic_corpus": study.stimulus_set.corpus_synthetic,
+        "simulated_rater": bool(SIMULATED_RATER.search(rater.external_id)),
     }
 
 
@@ -70,7 +80,7 @@ def study_frame(study, with_playback=False):
             if "condition_display" in kind.export_columns:
                 row["condition_display"] = display.get(row["condition"], row["condition"])
             rows.append(row)
-    columns = kind.export_columns + (PLAYBACK_COLUMNS if with_playback else [])
+    columns = kind.export_columns + SOURCE_COLUMNS + (PLAYBACK_COLUMNS if with_playback else [])
     frame = pd.DataFrame(rows, columns=columns)
     frame["attention_passed"] = frame["attention_passed"].astype(object)
     if "score" in frame:
@@ -95,9 +105,17 @@ FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 
 
 def spreadsheet_text(text: str) -> str:
-    """A rater's free text as a cell a spreadsheet shows and never runs: one that would start a formula
-    (=HYPERLINK(...), +cmd, @SUM) gets a leading apostrophe, as OWASP advises; the database keeps it as typed."""
-    return "'" + text if text.startswith(FORMULA_STARTS) else text
+    """Text as a cell a spreadsheet shows and never runs: one that would start a formula (=HYPERLINK(...),
+    +cmd, @SUM) gets a leading apostrophe, as OWASP advises, unless it is a plain number (-1.5 is read as one,
+    and stays one); the database keeps it as typed."""
+    if not text.startswith(FORMULA_STARTS):
+        return text
+    try:
+        if math.isfinite(float(text)):
+            return text
+    except ValueError:
+        pass
+    return "'" + text
 
 
 def questionnaire_frame(study):
@@ -114,8 +132,10 @@ def questionnaire_frame(study):
         item = items.get((a.questionnaire, a.question), {})
         rows.append({
             "rater": rater_label(a.rater), "study": study.slug, "questionnaire": a.questionnaire,
-            "question": a.question, "question_text": english(item.get("text", "")),
-            "answer": spreadsheet_text(a.answer) if item.get("type") == "text" else a.answer,
+            # every text cell: option values and question texts are the researcher's, and an answer to an
+            # item no longer in the config has no type to say it is not free text
+            "question": a.question, "question_text": spreadsheet_text(english(item.get("text", ""))),
+            "answer": spreadsheet_text(a.answer),
             "value": a.value, "type": item.get("type", ""), "design_hash": a.rater.design_hash,
         })
     frame = pd.DataFrame(rows, columns=QUESTIONNAIRE_COLUMNS)

@@ -11,7 +11,9 @@ from .models import Study
 from .recruitment import approvals_frame
 from .studyfile import study_design_hash
 
-EXPORT_FORMATS = {"csv": "text/csv", "json": "application/json"}
+# (RFC 4180 leaves a CSV's charset to the header; without it, some spreadsheets guess a legacy code page)
+CSV_TYPE = "text/csv; charset=utf-8"
+EXPORT_FORMATS = {"csv": CSV_TYPE, "json": "application/json"}
 
 
 @staff_required
@@ -52,7 +54,7 @@ def questionnaires(request, slug):
     from .export import questionnaire_frame
 
     study = get_object_or_404(Study, slug=slug)
-    response = HttpResponse(questionnaire_frame(study).to_csv(index=False), content_type="text/csv")
+    response = HttpResponse(questionnaire_frame(study).to_csv(index=False), content_type=CSV_TYPE)
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-questionnaires.csv"'
     return response
 
@@ -61,6 +63,6 @@ def questionnaires(request, slug):
 def approvals(request, slug):
     """Completed, screened-out, abandoned and in-progress raters with their codes, for paying them."""
     study = get_object_or_404(Study, slug=slug)
-    response = HttpResponse(approvals_frame(study).to_csv(index=False), content_type="text/csv")
+    response = HttpResponse(approvals_frame(study).to_csv(index=False), content_type=CSV_TYPE)
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-approvals.csv"'
     return response

@@ -74,3 +74,18 @@ def test_a_stimulus_rated_twice_outside_a_repeat_check_is_flagged():
     check = again.assign(attention_check="repeat", attention_passed=True)
     table = screen_raters(pd.concat([ratings, check], ignore_index=True)).set_index("rater")
     assert table.loc["r02", "repeated_stimuli"] == 0  # a repeat check is meant to repeat
+
+
+def test_a_condition_without_ratings_is_said_to_be_left_out_not_just_missing():
+    """Every other condition's numbers stand; the absent one is named under not_computed (and in the
+    report's statements), not silently missing from every table."""
+    ratings, _ = simulate(raters=4, speakers=2, sentences_per_speaker=2, seed=3)
+    names = list(dict.fromkeys(ratings["condition"]))
+    kept = ratings[ratings["condition"] != names[-1]]
+    results = analyze(kept, None, n_boot=20, conditions=names)
+    r = results["all_raters"]["ratings"]
+    assert r["not_computed"]["conditions_without_ratings"]["reason"] == \
+        f"no ratings of {names[-1]}: left out of every analysis above"
+    assert names[-1] not in set(r["summary"]["condition"]) and "anova" in r
+    complete = analyze(ratings, None, n_boot=20, conditions=names)["all_raters"]["ratings"]
+    assert "conditions_without_ratings" not in complete.get("not_computed", {})

@@ -55,6 +55,9 @@ def test_results_json_full_precision_and_consistent_with_tables(built):
     assert screened["anova"]["df2"] == 5 * 32 - 8 and everyone["anova"]["df2"] == 6 * 32 - 8
     tukey = pd.read_csv(out / "tables" / "screened_tukey.csv")
     assert tukey["p_adj"].tolist() == pytest.approx([row["p_adj"] for row in screened["tukey"]], rel=1e-12)
+    # every table file says whether its numbers are synthetic, as the report does
+    for table in (out / "tables").glob("*.csv"):
+        assert set(pd.read_csv(table)["synthetic_data"]) <= {True}, table.name
     for key in ("pairwise_t", "bootstrap", "rm_anova", "friedman", "wilcoxon", "mixed_model", "agreement",
                 "mismatch", "summary"):
         assert key in screened, key

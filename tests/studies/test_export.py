@@ -63,7 +63,7 @@ def test_export_view_is_staff_only_and_serves_csv_and_json(client, small_set):
     User.objects.create_user("staff", password="pw-staff-123", is_staff=True)
     client.login(username="staff", password="pw-staff-123")
     csv = client.get(url)
-    assert csv.status_code == 200 and csv["Content-Type"] == "text/csv"
+    assert csv.status_code == 200 and csv["Content-Type"] == "text/csv; charset=utf-8"
     frame = pd.read_csv(io.StringIO(csv.content.decode()))
     assert list(frame.columns) == RATING_COLUMNS + PLAYBACK_COLUMNS
     assert len(frame) == len(ratings_frame(study))
@@ -100,3 +100,19 @@ def test_without_a_condition_list_the_set_gives_it_in_first_appearance_order(sma
     assert names == first and len(names) == 8
     assert study_design(make_study(small_set, slug="x"))["conditions"][0] == {
         "name": first[0], "display": first[0], "order": 0, "role": ""}
+
+
+def test_every_row_says_whether_its_numbers_are_synthetic(small_set):
+    """The project's rule: synthetic data is labelled wherever its numbers appear, in the export files too."""
+    study = make_study(small_set)
+    simulate(study, 1, seed=4)
+    frame = ratings_frame(study)
+    assert set(frame.synthetic_corpus) == {small_set.corpus_synthetic}
+    assert set(frame.simulated_rater) == {True}   # simulate's raters, ids sim-<seed>-<i>
+    from evalsite.studies.models import Rater
+
+    Rater.objects.filter(study=study).update(external_id="5a9d64f5f6dfdd0001eaa73d")
+    type(small_set).objects.filter(pk=small_set.pk).update(corpus_synthetic=False)
+    study.refresh_from_db()
+    frame = ratings_frame(study)
+    assert set(frame.simulated_rater) == {False} and set(frame.synthetic_corpus) == {False}

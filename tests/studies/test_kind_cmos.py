@@ -3,7 +3,7 @@ import pytest
 from django.urls import reverse
 
 from evalsite.studies.assignment import next_trial
-from evalsite.studies.export import study_frame
+from evalsite.studies.export import SOURCE_COLUMNS, study_frame
 from evalsite.studies.kinds import get_kind
 from evalsite.studies.models import DONE, TRIALS
 
@@ -63,7 +63,7 @@ def test_scores_mean_how_much_better_the_right_stimulus_is_and_checks_are_scored
     repeat = rater.trials.get(attention_check="repeat")
     assert checks["repeat"] is (given[repeat.repeat_of_id] == 0)  # only 0 equals its own negation
     frame = study_frame(study)
-    assert list(frame.columns) == KIND.export_columns and set(frame["kind"]) == {"cmos"}
+    assert list(frame.columns) == KIND.export_columns + SOURCE_COLUMNS and set(frame["kind"]) == {"cmos"}
     for row in frame.itertuples():
         expected = "right" if row.score > 0 else "left" if row.score < 0 else "none"
         assert row.chosen_side == expected

@@ -6,7 +6,7 @@ from django.core.exceptions import ValidationError
 from django.urls import reverse
 
 from evalsite.studies.assignment import next_trial
-from evalsite.studies.export import study_design, study_frame
+from evalsite.studies.export import SOURCE_COLUMNS, study_design, study_frame
 from evalsite.studies.kinds import get_kind
 from evalsite.studies.models import DONE, Trial
 
@@ -130,7 +130,7 @@ def test_export_has_one_row_per_rater_page_and_condition(item_set, client):
         rater.refresh_from_db()
     assert rater.state == DONE
     frame = study_frame(study)
-    assert list(frame.columns) == KIND.export_columns
+    assert list(frame.columns) == KIND.export_columns + SOURCE_COLUMNS
     assert len(frame) == 3 * 4
     assert set(frame["kind"]) == {"mushra"} and set(frame["rater"]) == {"r000"}
     for row in frame.itertuples():

@@ -131,7 +131,7 @@ def test_questionnaire_csv_is_staff_only_and_is_the_frame(client, small_set):
     User.objects.create_user("staff", password="pw-staff-123", is_staff=True)
     client.login(username="staff", password="pw-staff-123")
     response = client.get(url)
-    assert response["Content-Type"] == "text/csv"
+    assert response["Content-Type"] == "text/csv; charset=utf-8"
     assert response.content.decode() == questionnaire_frame(study).to_csv(index=False)
     assert ",pre,headphones_quality,My headphones are good.,Disagree,2.0,likert," in response.content.decode()
 
@@ -187,3 +187,21 @@ def test_one_answer_items_refuse_several_values_and_formula_text_is_exported_ine
     frame = questionnaire_frame(study)
     exported = dict(zip(frame["question"], frame["answer"]))
     assert exported["native_language"] == "'" + typed and exported["gender"] == "female"
+
+
+def test_every_text_cell_of_the_questionnaire_export_is_inert_and_numbers_stay_numbers(small_set):
+    """An answer to an item no longer in the config has no type to say it is not free text; option values
+    and question texts are the researcher's. Plain numbers (-1.5) are not formulas and stay as they are."""
+    from evalsite.studies.export import spreadsheet_text
+
+    study = make_study(small_set, questionnaires={"pre": [{"block": "demographics"}]}, **SHORT)
+    from evalsite.studies.simulate import simulate
+
+    simulate(study, 1, seed=3)
+    rater = study.raters.first()
+    QuestionnaireAnswer.objects.create(rater=rater, questionnaire="pre", question="removed_q", position=99,
+                                       answer="=cmd|' /C calc'!A0", value=None)
+    exported = dict(zip(*(questionnaire_frame(study)[c] for c in ("question", "answer"))))
+    assert exported["removed_q"] == "'=cmd|' /C calc'!A0"
+    assert [spreadsheet_text(t) for t in ("-1.5", "+3", "-0x1", "@SUM(A1)", "-inf", "plain")] == \
+        ["-1.5", "+3", "'-0x1", "'@SUM(A1)", "'-inf", "plain"]

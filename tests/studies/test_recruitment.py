@@ -175,4 +175,4 @@ def test_approvals_list_every_rater_with_status_and_code(client, small_set, caps
     User.objects.create_user("staff", password="pw-staff-123", is_staff=True)
     client.login(username="staff", password="pw-staff-123")
     response = client.get(url)
-    assert response["Content-Type"] == "text/csv" and response.content.decode() == text
+    assert response["Content-Type"] == "text/csv; charset=utf-8" and response.content.decode() == text

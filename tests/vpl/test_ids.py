@@ -35,3 +35,11 @@ def test_reverse_round_trips_a_generated_id():
     sid = opaque_id()
     assert reverse("stimulus_media", args=[sid]) == f"/m/{sid}"
     assert resolve(f"/m/{sid}").kwargs == {"stimulus_id": sid}
+
+
+def test_no_id_starts_with_a_dash():
+    """A spreadsheet reads a cell starting with '-' as a formula and a command line as an option: without
+    the check, 1 id in 64 started with one (about 156 of these 10,000)."""
+    ids = [opaque_id() for _ in range(10_000)]
+    assert not [i for i in ids if i.startswith("-")]
+    assert sum(i.startswith("_") for i in ids) > 50   # the rest of the alphabet is still drawn from
