@@ -84,6 +84,12 @@ def test_analyze_studies_from_the_database(db, tmp_path, capsys):
     assert study_design_hash(rating) in (out / "report.html").read_text()
     with pytest.raises(CommandError, match="no such study: nope"):
         call_command("analyze", "--study", "nope", "--out", str(out))
+    # a study without answers, analysed beside one with them, is named, not silently left out
+    empty = make_study(stimulus_set, "preference", sessions=1, sentences=2, slug="empty-study")
+    capsys.readouterr()
+    call_command("analyze", "--study", rating.slug, "--study", empty.slug, "--out", str(tmp_path / "two"),
+                 "--bootstrap", "50")
+    assert "not computed: study empty-study: no answers yet" in capsys.readouterr().out
 
 
 def test_duplicated_rows_refused_then_dropped_and_reported(csvs, tmp_path):

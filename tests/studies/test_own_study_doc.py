@@ -1,6 +1,6 @@
 """docs/own-study.md works exactly as printed: its code blocks are extracted and run in order.
 
-Shell blocks run in bash (media generation) or, for ``python manage.py ...`` lines, as the same
+Shell blocks run in bash (media generation) or, for ``.venv/bin/python manage.py ...`` lines, as the same
 management command with the same arguments; a block whose info string names a file (```csv
 my-study/manifest.csv) is written to that file. Between loading and exporting, three raters take
 the study through the rater pages with known answers, and the export and report are checked.
@@ -31,7 +31,7 @@ def blocks():
 
 def run_block(body, capsys):
     lines = [line for line in body.splitlines() if line.strip()]
-    if all(line.startswith("python manage.py ") for line in lines):
+    if all(line.startswith(".venv/bin/python manage.py ") for line in lines):
         for line in lines:
             call_command(*shlex.split(line)[2:])
         return capsys.readouterr().out
