@@ -158,13 +158,15 @@ def test_compressed_audio_is_stored_as_pcm_wav_whose_first_bytes_do_not_tell_the
     get files alike up to their samples."""
     extra = {".flac": ["-sample_fmt", "s32", "-bits_per_raw_sample", "24"], ".mp3": ["-q:a", "2"]}.get(suffix, [])
     sources = {"tone": "sine=frequency=440:sample_rate=48000:duration=1",
-               "noise": "anoisesrc=color=white:sample_rate=48000:duration=1",
+               "noise": "anoisesrc=color=white:sample_rate=48000:duration=1:seed=7",
                "silence": "anullsrc=r=48000:cl=mono:d=1"}
     paths = {}
     for condition, graph in sources.items():
         paths[condition] = tmp_path / f"{condition}{suffix}"
         ffmpeg("-f", "lavfi", "-i", graph, "-ac", "1", *AUDIO_CODECS[suffix], *extra, paths[condition])
-    assert len({p.stat().st_size for p in paths.values()}) == 3   # the encoded sizes differ
+    # the encoded sizes differ (at a constant bit rate, AAC may give two of them one size; the noise was
+    # unseeded, and a tone and the noise then came out alike in one run of many)
+    assert len({p.stat().st_size for p in paths.values()}) > 1
     manifest = write_csv(tmp_path / "m.csv", [(p.name, c, "one", "") for c, p in paths.items()])
     stimuli = {s.condition: s for s in import_(manifest).values()}
     served = {c: (media_root / "stimuli" / s.file_name).read_bytes() for c, s in stimuli.items()}
