@@ -93,6 +93,12 @@ def test_trial_page_prefetches_the_next_trials_video(client, small_set):
     assert f'<link rel="prefetch" href="{reverse("stimulus_media", args=[second.stimulus_id])}"' in page
 
 
+def _tampered(token):
+    """The token with its last character changed (to "0", or "1" where it was "0": a token ending in "0"
+    came back unchanged, and was accepted, in one run of 62)."""
+    return token[:-1] + ("1" if token.endswith("0") else "0")
+
+
 def test_a_trial_page_gives_a_form_token_for_the_cookie_and_leaves_the_cookie_alone(small_set):
     """The trial page's token (vpl/csrf_token.py) is one Django's CSRF check takes for the browser's cookie;
     the cookie is set where the browser has none and not sent again where it has one."""
@@ -120,7 +126,7 @@ def test_a_trial_page_gives_a_form_token_for_the_cookie_and_leaves_the_cookie_al
     url = reverse("rater_answer", args=[rater.token, trial.pk])
     body = json.dumps({"key": str(uuid.uuid4()), "played_to_end": True, "response_time_ms": 1200,
                        **({"score": 2.5} if trial.stimulus_id else {"side": "left"})})
-    assert client.post(url, body, content_type="application/json", headers={"X-CSRFToken": token[:-1] + "0"}
+    assert client.post(url, body, content_type="application/json", headers={"X-CSRFToken": _tampered(token)}
                        ).status_code == 403
     assert client.post(url, body, content_type="application/json", headers={"X-CSRFToken": token}).status_code == 201
     fresh = Client(enforce_csrf_checks=True)   # a browser without the cookie gets one with the page
