@@ -55,6 +55,11 @@ def _responses(study):
     )
 
 
+def has_answers(study) -> bool:
+    """Whether the study has an answered trial its frames would show (practice left out)."""
+    return _responses(study).exists()
+
+
 def _common(study, response):
     trial, rater = response.trial, response.trial.rater
     return {

@@ -46,7 +46,7 @@ class Run:
                               f"(it has {', '.join(corpus.speakers())})")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", CorpusWarning)   # (missing files are warned of when read)
-            with_motion = [s for s in corpus.speakers() if corpus.utterances(s)]
+            with_motion = sorted({u.speaker for u in corpus.utterances()})   # one pass over the copy
         without = [s for s in (self.speakers or corpus.speakers()) if s not in with_motion]
         if self.speakers and without:
             raise CorpusError(f"{self.corpus_root}: speaker {', '.join(without)} has no utterances with motion "

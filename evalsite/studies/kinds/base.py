@@ -75,33 +75,38 @@ MAX_COUNT = 100_000
 MINUTES_A_YEAR = 365 * 24 * 60
 
 
+def _text_number(value) -> float | None:
+    """The finite number a string holds (YAML kept it as text), else None."""
+    if not isinstance(value, str):
+        return None
+    try:
+        number = float(value)
+    except ValueError:
+        return None
+    return number if math.isfinite(number) else None
+
+
 def number_hint(value) -> str:
     """What to say when YAML kept a number as text. YAML 1.1 (PyYAML) reads an exponent form as a number
     only with a dot in the mantissa and a sign in the exponent: 1.0e-3 and 1.0e+5, not 1e-3 or 2.5e3."""
-    if not isinstance(value, str):
-        return ""
-    try:
-        finite = math.isfinite(float(value))
-    except ValueError:
-        return ""
-    if not finite:
+    if _text_number(value) is None:
         return ""
     mantissa, e, exponent = value.strip().replace("E", "e").partition("e")
-    if e:
-        if "." not in mantissa:
-            mantissa += ".0"
-        if exponent[:1] not in "+-":
-            exponent = "+" + exponent
-        return f" (YAML reads {value} as text: write {mantissa}e{exponent})"
-    return " (it is in quotes, so YAML kept it as text)"
+    if not e:
+        return " (it is in quotes, so YAML kept it as text)"
+    if "." not in mantissa:
+        mantissa += ".0"
+    if exponent[:1] not in "+-":
+        exponent = "+" + exponent
+    return f" (YAML reads {value} as text: write {mantissa}e{exponent})"
 
 
 def whole_number_hint(value) -> str:
     """number_hint for a whole number: 1e3 kept as text is written 1000."""
-    hint = number_hint(value)
-    if "write" in hint and float(value) == int(float(value)):
-        return f" (YAML reads {value} as text: write {int(float(value))})"
-    return hint
+    number = _text_number(value)
+    if number is not None and "e" in value.lower() and number.is_integer():
+        return f" (YAML reads {value} as text: write {int(number)})"
+    return number_hint(value)
 
 
 def integer(low: int, high: int):

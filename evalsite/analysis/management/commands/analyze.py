@@ -198,10 +198,10 @@ class Command(BaseCommand):
             raise CommandError(str(exc)) from None
         if not any(k != "questionnaire" for k in tables):
             raise CommandError(f"no answers yet in {', '.join(slugs)}")
-        from evalsite.studies.models import Response
+        from evalsite.studies.export import has_answers
 
         for study in studies:
-            if not Response.objects.filter(trial__rater__study=study, trial__session__gt=0).exists():
+            if not has_answers(study):
                 # analysed with the others, but it has nothing to add: say so, not just leave it out
                 self.stdout.write(f"not computed: study {study.slug}: no answers yet")
         return tables, label, synthetic, design_kwargs(studies)
